@@ -1,0 +1,5 @@
+//! Signal analysis.
+
+pub mod psd;
+
+pub use psd::{welch, Psd, PsdError};

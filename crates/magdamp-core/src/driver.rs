@@ -1,0 +1,79 @@
+//! The coil and its driver (MODEL.md §2): voltage, current and force modes.
+
+use crate::error::{positive, Result};
+use serde::{Deserialize, Serialize};
+
+/// Coil electrical parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Coil {
+    /// Resistance `R`, Ω.
+    pub resistance: f64,
+    /// Inductance `L`, H (used in voltage mode only).
+    pub inductance: f64,
+}
+
+/// What the driver takes as its command.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DriveMode {
+    /// The driver sets the coil voltage, V (the bench); `L di/dt = U − R i`.
+    Voltage,
+    /// The driver sets the coil current, A, with no coil dynamics (the paper's simulation).
+    Current,
+    /// An ideal force actuator replaces the magnet, N (upper-bound studies).
+    Force,
+}
+
+impl DriveMode {
+    /// The unit of the command in this mode.
+    pub fn unit(self) -> &'static str {
+        match self {
+            DriveMode::Voltage => "V",
+            DriveMode::Current => "A",
+            DriveMode::Force => "N",
+        }
+    }
+}
+
+/// Driver limits.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Driver {
+    /// Command mode.
+    pub mode: DriveMode,
+    /// Largest output voltage magnitude `U_max`, V.
+    pub max_voltage: f64,
+    /// Largest coil current magnitude `I_max`, A.
+    pub max_current: f64,
+    /// Largest force magnitude in force mode `F_max`, N.
+    pub max_force: f64,
+}
+
+impl Driver {
+    /// Checks the limits; names the offending key.
+    pub fn validate(&self, coil: &Coil) -> Result<()> {
+        positive("coil.resistance", coil.resistance)?;
+        positive("driver.max_voltage", self.max_voltage)?;
+        positive("driver.max_current", self.max_current)?;
+        match self.mode {
+            DriveMode::Voltage => positive("coil.inductance", coil.inductance)?,
+            DriveMode::Force => positive("driver.max_force", self.max_force)?,
+            DriveMode::Current => {}
+        }
+        Ok(())
+    }
+
+    /// The reachable coil current magnitude `min(I_max, U_max/R)`, A (MODEL.md §13).
+    pub fn current_limit(&self, coil: &Coil) -> f64 {
+        self.max_current.min(self.max_voltage / coil.resistance)
+    }
+
+    /// The command range `(min, max)` in the mode's unit.
+    pub fn command_range(&self, coil: &Coil) -> (f64, f64) {
+        let limit = match self.mode {
+            DriveMode::Voltage => self.max_voltage,
+            DriveMode::Current => self.current_limit(coil),
+            DriveMode::Force => self.max_force,
+        };
+        (-limit, limit)
+    }
+}

@@ -1,0 +1,120 @@
+//! Errors of the core: each variant carries the facts needed to act on it.
+
+use thiserror::Error;
+
+/// A parameter that fails validation, or a run that cannot go on.
+///
+/// Parameter names are given as the scenario keys they come from (`section.key`), so the
+/// scenario layer can pass these messages to the user unchanged.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ModelError {
+    /// A value outside its allowed range.
+    #[error("{key} = {value}: {requirement}")]
+    OutOfRange {
+        /// The scenario key, `section.key`.
+        key: &'static str,
+        /// The value given, in SI units.
+        value: f64,
+        /// What the value must satisfy.
+        requirement: &'static str,
+    },
+    /// A period that is not a whole multiple of the simulation step.
+    #[error("{key} = {value} s is not a whole multiple of {base_key} = {base} s")]
+    NotMultiple {
+        /// The key of the period.
+        key: &'static str,
+        /// Its value, s.
+        value: f64,
+        /// The key it must be a multiple of.
+        base_key: &'static str,
+        /// That value, s.
+        base: f64,
+    },
+    /// The magnet's negative stiffness beats the spring somewhere in the current range.
+    #[error(
+        "magnet.static_gap = {gap_m} m is statically unstable: at coil current {current_a} A the \
+         tangent stiffness is {stiffness_n_per_m:.1} N/m (spring {spring_n_per_m:.1} N/m minus the \
+         magnet's {magnet_n_per_m:.1} N/m); widen the gap, weaken the magnet or stiffen the spring"
+    )]
+    StaticallyUnstable {
+        /// The static gap, m.
+        gap_m: f64,
+        /// The coil current at which it fails, A.
+        current_a: f64,
+        /// The tangent stiffness there, N/m.
+        stiffness_n_per_m: f64,
+        /// The spring's stiffness, N/m.
+        spring_n_per_m: f64,
+        /// The magnet's negative stiffness, N/m.
+        magnet_n_per_m: f64,
+    },
+    /// A recorded road that ends before the run does.
+    #[error("road.path: the record ends at t = {record_end_s} s but the run lasts {duration_s} s")]
+    RecordTooShort {
+        /// Last time of the record, s.
+        record_end_s: f64,
+        /// Duration of the run, s.
+        duration_s: f64,
+    },
+    /// A recorded road that cannot be interpolated.
+    #[error("road.path: {reason}")]
+    BadRecord {
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A state variable went non-finite: the run diverged.
+    #[error("the simulation diverged at t = {time_s} s: {variable} is not finite")]
+    NonFinite {
+        /// Simulated time, s.
+        time_s: f64,
+        /// The variable that went non-finite.
+        variable: &'static str,
+    },
+}
+
+/// Result with a [`ModelError`].
+pub type Result<T, E = ModelError> = std::result::Result<T, E>;
+
+/// Checks `value > 0` (and finite).
+pub(crate) fn positive(key: &'static str, value: f64) -> Result<()> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ModelError::OutOfRange { key, value, requirement: "must be positive" })
+    }
+}
+
+/// Checks `value >= 0` (and finite).
+pub(crate) fn non_negative(key: &'static str, value: f64) -> Result<()> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ModelError::OutOfRange { key, value, requirement: "must be zero or positive" })
+    }
+}
+
+/// Checks that `value` is finite.
+pub(crate) fn finite(key: &'static str, value: f64) -> Result<()> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(ModelError::OutOfRange { key, value, requirement: "must be finite" })
+    }
+}
+
+/// The whole number of `base` periods in `value`, or an error naming both keys.
+pub(crate) fn whole_multiple(
+    key: &'static str,
+    value: f64,
+    base_key: &'static str,
+    base: f64,
+) -> Result<usize> {
+    positive(key, value)?;
+    let ratio = value / base;
+    let n = ratio.round();
+    if n >= 1.0 && (ratio - n).abs() <= 1e-9 * n {
+        Ok(n as usize)
+    } else {
+        Err(ModelError::NotMultiple { key, value, base_key, base })
+    }
+}

@@ -1,0 +1,263 @@
+//! The magnetic circuit (paper §3.1, eq. 1–6; MODEL.md §1): an electromagnet facing a permanent
+//! magnet across an air gap, its attractive force, derivatives and inverse.
+
+use crate::error::{finite, non_negative, positive, Result};
+use serde::{Deserialize, Serialize};
+
+/// Vacuum permeability μ0, H/m.
+pub const MU0: f64 = 4.0e-7 * std::f64::consts::PI;
+
+/// Which force law the magnet follows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MagnetModel {
+    /// Electromagnet and permanent magnet (eq. 5).
+    Hybrid,
+    /// Pure electromagnet, no permanent magnet (eq. 6): `thickness` is ignored, `x_e = z`.
+    Electromagnet,
+    /// No magnet: no force.
+    None,
+}
+
+/// Magnetic circuit parameters (SI). Field names follow the scenario's `[magnet]` keys.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MagnetCircuit {
+    /// Force law.
+    pub model: MagnetModel,
+    /// Core pole area `S`, m². Paper Table 3: 2 cm².
+    pub core_area: f64,
+    /// Permanent-magnet pole area `S_m`, m².
+    pub pole_area: f64,
+    /// Permanent-magnet coercivity `H_c` with sign, A/m. Paper: −8.8 kOe = −700.28 kA/m.
+    pub coercivity: f64,
+    /// Permanent-magnet thickness `d_m`, m.
+    pub thickness: f64,
+    /// Recoil permeability `μ_r` of the permanent magnet (≈1.05 for NdFeB), dimensionless.
+    pub relative_permeability: f64,
+    /// Coil turns `N`.
+    pub turns: f64,
+    /// Static air gap `z0` at zero current, m.
+    pub static_gap: f64,
+    /// Gap of the mechanical compression stop `z_stop`, m.
+    pub stop_gap: f64,
+    /// Stiffness of the compression stop, N/m; `None` means 100 × the spring stiffness.
+    pub stop_stiffness: Option<f64>,
+}
+
+impl MagnetCircuit {
+    /// Checks the parameters; names the offending `magnet.*` key.
+    pub fn validate(&self) -> Result<()> {
+        if self.model != MagnetModel::None {
+            positive("magnet.core_area", self.core_area)?;
+            positive("magnet.turns", self.turns)?;
+            finite("magnet.coercivity", self.coercivity)?;
+        }
+        if self.model == MagnetModel::Hybrid {
+            positive("magnet.pole_area", self.pole_area)?;
+            non_negative("magnet.thickness", self.thickness)?;
+            positive("magnet.relative_permeability", self.relative_permeability)?;
+        }
+        positive("magnet.static_gap", self.static_gap)?;
+        positive("magnet.stop_gap", self.stop_gap)?;
+        if self.stop_gap >= self.static_gap {
+            return Err(crate::ModelError::OutOfRange {
+                key: "magnet.stop_gap",
+                value: self.stop_gap,
+                requirement: "must be smaller than magnet.static_gap",
+            });
+        }
+        if let Some(k) = self.stop_stiffness {
+            positive("magnet.stop_stiffness", k)?;
+        }
+        Ok(())
+    }
+
+    /// The magnetomotive force of the permanent magnet `H_c d_m`, A (0 for a pure electromagnet).
+    pub fn pm_mmf(&self) -> f64 {
+        match self.model {
+            MagnetModel::Hybrid => self.coercivity * self.thickness,
+            _ => 0.0,
+        }
+    }
+
+    /// Equivalent air gap `x_e(z) = z + d_m S / (μ_r S_m)`, m (eq. 4). `x_e = z` for a pure
+    /// electromagnet.
+    pub fn equivalent_gap(&self, z: f64) -> f64 {
+        z + self.gap_offset()
+    }
+
+    fn gap_offset(&self) -> f64 {
+        match self.model {
+            MagnetModel::Hybrid => {
+                self.thickness * self.core_area / (self.relative_permeability * self.pole_area)
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// Air-gap flux density `B(z, i)`, T (eq. 4), at gap `max(z, z_stop)`.
+    pub fn flux_density(&self, z: f64, current: f64) -> f64 {
+        if self.model == MagnetModel::None {
+            return 0.0;
+        }
+        MU0 * (self.turns * current + self.pm_mmf()) / self.equivalent_gap(z.max(self.stop_gap))
+    }
+
+    /// Attractive force magnitude `F_m(z, i) ≥ 0`, N (eq. 5; eq. 6 for a pure electromagnet),
+    /// evaluated at gap `max(z, z_stop)`.
+    pub fn force(&self, z: f64, current: f64) -> f64 {
+        self.coefficients().force(z, current)
+    }
+
+    /// `∂F_m/∂z = −2 F_m / x_e`, N/m (0 inside the stop, where `F_m` is held).
+    pub fn dforce_dz(&self, z: f64, current: f64) -> f64 {
+        if z < self.stop_gap {
+            return 0.0;
+        }
+        -2.0 * self.force(z, current) / self.equivalent_gap(z)
+    }
+
+    /// `∂F_m/∂i = μ0 S N (N i + H_c d_m) / x_e²`, N/A.
+    pub fn dforce_di(&self, z: f64, current: f64) -> f64 {
+        if self.model == MagnetModel::None {
+            return 0.0;
+        }
+        let xe = self.equivalent_gap(z.max(self.stop_gap));
+        MU0 * self.core_area * self.turns * (self.turns * current + self.pm_mmf()) / (xe * xe)
+    }
+
+    /// The coil current that gives attractive force `force ≥ 0` at gap `z`, A, on the branch that
+    /// keeps the permanent magnet's sign (so that `force = F_m(z, 0)` gives back `i = 0`).
+    /// Negative forces are treated as zero. `None` for the `none` model.
+    pub fn current_for_force(&self, force: f64, z: f64) -> Option<f64> {
+        if self.model == MagnetModel::None {
+            return None;
+        }
+        let xe = self.equivalent_gap(z.max(self.stop_gap));
+        let mmf = self.pm_mmf();
+        // sign(H_c d_m); a pure electromagnet (mmf = 0) takes the positive branch.
+        let sign = if mmf < 0.0 { -1.0 } else { 1.0 };
+        let root = (2.0 * force.max(0.0) / (MU0 * self.core_area)).sqrt();
+        Some((sign * xe * root - mmf) / self.turns)
+    }
+
+    /// Tangent stiffness of the suspension `k_tan(z, i) = k_s − 2 F_m(z, i) / x_e(z)`, N/m
+    /// (MODEL.md §5), for spring stiffness `spring`.
+    pub fn tangent_stiffness(&self, spring: f64, z: f64, current: f64) -> f64 {
+        spring + self.dforce_dz(z, current)
+    }
+
+    /// The paper's secant stiffness `k_e = k_s + F/(x_u − x_s)` (eq. 24), for comparison only:
+    /// `F` is the change of the magnet force from the static point, `deflection = x_s − x_u`.
+    pub fn secant_stiffness_paper(&self, spring: f64, deflection: f64, current: f64) -> f64 {
+        let f = self.force(self.static_gap + deflection, current) - self.force(self.static_gap, 0.0);
+        spring + f / (-deflection)
+    }
+
+    /// The precomputed form used in the hot loop.
+    pub(crate) fn coefficients(&self) -> MagnetCoefficients {
+        let none = self.model == MagnetModel::None;
+        MagnetCoefficients {
+            half_mu0_s: if none { 0.0 } else { 0.5 * MU0 * self.core_area },
+            turns: self.turns,
+            pm_mmf: self.pm_mmf(),
+            gap_offset: self.gap_offset(),
+            stop_gap: self.stop_gap,
+        }
+    }
+}
+
+/// `F_m = (μ0 S / 2) (N i + H_c d_m)² / x_e²`, folded into constants.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct MagnetCoefficients {
+    half_mu0_s: f64,
+    turns: f64,
+    pm_mmf: f64,
+    gap_offset: f64,
+    stop_gap: f64,
+}
+
+impl MagnetCoefficients {
+    #[inline(always)]
+    pub(crate) fn force(&self, z: f64, current: f64) -> f64 {
+        let xe = z.max(self.stop_gap) + self.gap_offset;
+        let mmf = self.turns * current + self.pm_mmf;
+        self.half_mu0_s * mmf * mmf / (xe * xe)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paper's Table 3 magnet with a Φ40 mm permanent magnet.
+    fn paper() -> MagnetCircuit {
+        MagnetCircuit {
+            model: MagnetModel::Hybrid,
+            core_area: 2e-4,
+            pole_area: 12.566e-4,
+            coercivity: -8.8e3 * 1000.0 / (4.0 * std::f64::consts::PI),
+            thickness: 6.5e-3,
+            relative_permeability: 1.05,
+            turns: 100.0,
+            static_gap: 15e-3,
+            stop_gap: 1e-3,
+            stop_stiffness: None,
+        }
+    }
+
+    #[test]
+    fn force_at_paper_point_by_hand() {
+        // x_e = 0.015 + 0.0065 * 2e-4 / (1.05 * 12.566e-4) = 0.0159853 m
+        // F = μ0 S (H_c d_m)² / (2 x_e²) = 1.25664e-6 * 2e-4 * 4551.83² / (2 * 0.0159853²) = 10.19 N
+        let m = paper();
+        let xe = m.equivalent_gap(0.015);
+        assert!((xe - 0.015_985_3).abs() < 1e-7, "x_e = {xe}");
+        let f = m.force(0.015, 0.0);
+        assert!((f - 10.19).abs() < 0.01, "F = {f}");
+    }
+
+    #[test]
+    fn positive_current_weakens_attraction() {
+        let m = paper();
+        assert!(m.force(0.015, 0.25) < m.force(0.015, 0.0));
+        assert!(m.force(0.015, -0.25) > m.force(0.015, 0.0));
+        // 25 A-turns against 4552: about ±1.1 %.
+        let rel = m.force(0.015, 0.25) / m.force(0.015, 0.0) - 1.0;
+        assert!((rel + 0.011).abs() < 0.0005, "relative change {rel}");
+    }
+
+    #[test]
+    fn pure_electromagnet_matches_eq6() {
+        let mut m = paper();
+        m.model = MagnetModel::Electromagnet;
+        let (z, i) = (0.01, 2.0);
+        let expected = MU0 * 2e-4 * (100.0 * 2.0_f64).powi(2) / (2.0 * z * z);
+        assert!((m.force(z, i) - expected).abs() < 1e-12 * expected);
+        assert_eq!(m.force(z, 0.0), 0.0);
+        assert!((m.current_for_force(expected, z).unwrap() - i).abs() < 1e-12);
+    }
+
+    #[test]
+    fn inverse_at_zero_current_force_gives_zero() {
+        let m = paper();
+        let f0 = m.force(0.015, 0.0);
+        assert!(m.current_for_force(f0, 0.015).unwrap().abs() < 1e-9);
+    }
+
+    #[test]
+    fn stop_holds_the_force_below_the_stop_gap() {
+        let m = paper();
+        assert_eq!(m.force(0.0005, 0.0), m.force(0.001, 0.0));
+        assert!(m.force(-0.01, 0.0).is_finite());
+    }
+
+    #[test]
+    fn no_magnet_no_force() {
+        let mut m = paper();
+        m.model = MagnetModel::None;
+        assert_eq!(m.force(0.015, 1.0), 0.0);
+        assert_eq!(m.dforce_dz(0.015, 1.0), 0.0);
+        assert_eq!(m.current_for_force(1.0, 0.015), None);
+    }
+}

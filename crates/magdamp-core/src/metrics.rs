@@ -1,0 +1,355 @@
+//! Metrics (MODEL.md §10): whole-run and windowed statistics, power, and the comparison against
+//! passive. Accumulated row by row, so a run needs no stored time series.
+
+use crate::sim::Row;
+use serde::{Deserialize, Serialize};
+
+/// Whole-run statistics of one quantity.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Stats {
+    /// Root mean square.
+    pub rms: f64,
+    /// Maximum.
+    pub peak: f64,
+    /// Minimum.
+    pub trough: f64,
+    /// Maximum minus minimum.
+    pub peak_to_valley: f64,
+}
+
+/// Statistics of one quantity over one window (the paper's Tables 6 and 7).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WindowStats {
+    /// Root mean square.
+    pub rms: f64,
+    /// Maximum.
+    pub peak: f64,
+    /// Minimum.
+    pub trough: f64,
+}
+
+/// The whole-run block of a summary.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WholeRun {
+    /// Body displacement, m.
+    pub body_disp_m: Stats,
+    /// Body acceleration, m/s².
+    pub body_acc_m_s2: Stats,
+    /// Suspension deflection, m.
+    pub deflection_m: Stats,
+    /// Dynamic tyre force, N.
+    pub tire_force_n: Stats,
+}
+
+/// One window of a summary.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Window {
+    /// Start, s (inclusive).
+    pub start_s: f64,
+    /// End, s (exclusive, but inclusive for the last window).
+    pub end_s: f64,
+    /// Body displacement, m.
+    pub body_disp_m: WindowStats,
+    /// Body acceleration, m/s².
+    pub body_acc_m_s2: WindowStats,
+}
+
+/// Mean powers over the recorded rows.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Power {
+    /// Mean electrical power `U i`, W.
+    pub mean_electrical: f64,
+    /// Mean coil loss `i² R`, W.
+    pub mean_coil_loss: f64,
+}
+
+/// The result of one run: `summary.json` of SCENARIO.md.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Seed of every random source in the run.
+    pub seed: u64,
+    /// Simulated time, s.
+    pub duration_s: f64,
+    /// Whole-run statistics.
+    pub whole: WholeRun,
+    /// Consecutive windows.
+    pub windows: Vec<Window>,
+    /// Mean powers.
+    pub power_w: Power,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Accumulator {
+    sum_sq: f64,
+    max: f64,
+    min: f64,
+    count: u64,
+}
+
+impl Default for Accumulator {
+    fn default() -> Self {
+        Accumulator { sum_sq: 0.0, max: f64::NEG_INFINITY, min: f64::INFINITY, count: 0 }
+    }
+}
+
+impl Accumulator {
+    #[inline]
+    fn add(&mut self, x: f64) {
+        self.sum_sq += x * x;
+        self.max = self.max.max(x);
+        self.min = self.min.min(x);
+        self.count += 1;
+    }
+
+    fn rms(&self) -> f64 {
+        if self.count == 0 {
+            0.0
+        } else {
+            (self.sum_sq / self.count as f64).sqrt()
+        }
+    }
+
+    fn stats(&self) -> Stats {
+        Stats { rms: self.rms(), peak: self.max, trough: self.min, peak_to_valley: self.max - self.min }
+    }
+
+    fn window(&self) -> WindowStats {
+        WindowStats { rms: self.rms(), peak: self.max, trough: self.min }
+    }
+}
+
+/// Accumulates a [`Summary`] from recorded rows.
+#[derive(Clone, Debug)]
+pub struct MetricsAccumulator {
+    whole: [Accumulator; 4],
+    windows: Vec<[Accumulator; 2]>,
+    window_length: f64,
+    duration: f64,
+    rows_per_window: u64,
+    row: u64,
+    power: f64,
+    loss: f64,
+    resistance: f64,
+}
+
+impl MetricsAccumulator {
+    /// For a run of `duration` with windows of `rows_per_window` rows of `output_step` each, and
+    /// coil resistance `resistance` (for the coil loss).
+    pub fn new(duration: f64, output_step: f64, rows_per_window: u64, resistance: f64) -> Self {
+        let window_length = rows_per_window as f64 * output_step;
+        let total_rows = (duration / output_step).round() as u64;
+        let count = total_rows.div_ceil(rows_per_window).max(1) as usize;
+        MetricsAccumulator {
+            whole: Default::default(),
+            windows: vec![Default::default(); count],
+            window_length,
+            duration,
+            rows_per_window,
+            row: 0,
+            power: 0.0,
+            loss: 0.0,
+            resistance,
+        }
+    }
+
+    /// Adds the next recorded row (rows come in time order).
+    #[inline]
+    pub fn add(&mut self, r: &Row) {
+        self.whole[0].add(r.body_disp_m);
+        self.whole[1].add(r.body_acc_m_s2);
+        self.whole[2].add(r.deflection_m);
+        self.whole[3].add(r.tire_force_n);
+        // Half-open windows; the last one is closed so the final row belongs to it.
+        let w = ((self.row / self.rows_per_window) as usize).min(self.windows.len() - 1);
+        self.windows[w][0].add(r.body_disp_m);
+        self.windows[w][1].add(r.body_acc_m_s2);
+        self.power += r.coil_voltage_v * r.coil_current_a;
+        self.loss += r.coil_current_a * r.coil_current_a * self.resistance;
+        self.row += 1;
+    }
+
+    /// The summary so far.
+    pub fn summary(&self, scenario: &str, seed: u64) -> Summary {
+        let n = self.row.max(1) as f64;
+        let windows = self
+            .windows
+            .iter()
+            .enumerate()
+            .map(|(i, [d, a])| Window {
+                start_s: i as f64 * self.window_length,
+                end_s: ((i + 1) as f64 * self.window_length).min(self.duration),
+                body_disp_m: d.window(),
+                body_acc_m_s2: a.window(),
+            })
+            .collect();
+        Summary {
+            scenario: scenario.to_string(),
+            seed,
+            duration_s: self.duration,
+            whole: WholeRun {
+                body_disp_m: self.whole[0].stats(),
+                body_acc_m_s2: self.whole[1].stats(),
+                deflection_m: self.whole[2].stats(),
+                tire_force_n: self.whole[3].stats(),
+            },
+            windows,
+            power_w: Power { mean_electrical: self.power / n, mean_coil_loss: self.loss / n },
+        }
+    }
+}
+
+/// The paper's "difference value": `|passive| − |controlled|`.
+pub fn difference(passive: f64, controlled: f64) -> f64 {
+    passive.abs() - controlled.abs()
+}
+
+/// Reduction in percent, `100 (|passive| − |controlled|) / |passive|`; `None` if passive is 0.
+pub fn reduction_percent(passive: f64, controlled: f64) -> Option<f64> {
+    (passive != 0.0).then(|| 100.0 * difference(passive, controlled) / passive.abs())
+}
+
+/// Reductions of whole-run statistics.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StatsReduction {
+    /// Of the RMS, %.
+    pub rms: Option<f64>,
+    /// Of the peak, %.
+    pub peak: Option<f64>,
+    /// Of the trough, %.
+    pub trough: Option<f64>,
+    /// Of the peak-to-valley, %.
+    pub peak_to_valley: Option<f64>,
+}
+
+/// Reductions of window statistics.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WindowReduction {
+    /// Of the RMS, %.
+    pub rms: Option<f64>,
+    /// Of the peak, %.
+    pub peak: Option<f64>,
+    /// Of the trough, %.
+    pub trough: Option<f64>,
+}
+
+/// Reductions of the whole-run block.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WholeReduction {
+    /// Body displacement.
+    pub body_disp_m: StatsReduction,
+    /// Body acceleration.
+    pub body_acc_m_s2: StatsReduction,
+    /// Deflection.
+    pub deflection_m: StatsReduction,
+    /// Dynamic tyre force.
+    pub tire_force_n: StatsReduction,
+}
+
+/// Reductions of one window.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WindowReductions {
+    /// Start, s.
+    pub start_s: f64,
+    /// End, s.
+    pub end_s: f64,
+    /// Body displacement.
+    pub body_disp_m: WindowReduction,
+    /// Body acceleration.
+    pub body_acc_m_s2: WindowReduction,
+}
+
+/// `reduction_percent` of `comparison.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Reduction {
+    /// Whole run.
+    pub whole: WholeReduction,
+    /// Per window.
+    pub windows: Vec<WindowReductions>,
+}
+
+/// `comparison.json`: a controlled run against its passive twin.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Comparison {
+    /// The passive run.
+    pub passive: Summary,
+    /// The controlled run.
+    pub controlled: Summary,
+    /// Reductions in percent.
+    pub reduction_percent: Reduction,
+}
+
+fn stats_reduction(p: &Stats, c: &Stats) -> StatsReduction {
+    StatsReduction {
+        rms: reduction_percent(p.rms, c.rms),
+        peak: reduction_percent(p.peak, c.peak),
+        trough: reduction_percent(p.trough, c.trough),
+        peak_to_valley: reduction_percent(p.peak_to_valley, c.peak_to_valley),
+    }
+}
+
+fn window_reduction(p: &WindowStats, c: &WindowStats) -> WindowReduction {
+    WindowReduction {
+        rms: reduction_percent(p.rms, c.rms),
+        peak: reduction_percent(p.peak, c.peak),
+        trough: reduction_percent(p.trough, c.trough),
+    }
+}
+
+impl Comparison {
+    /// Compares two summaries of the same scenario and windows.
+    pub fn new(passive: Summary, controlled: Summary) -> Comparison {
+        let (p, c) = (&passive.whole, &controlled.whole);
+        let whole = WholeReduction {
+            body_disp_m: stats_reduction(&p.body_disp_m, &c.body_disp_m),
+            body_acc_m_s2: stats_reduction(&p.body_acc_m_s2, &c.body_acc_m_s2),
+            deflection_m: stats_reduction(&p.deflection_m, &c.deflection_m),
+            tire_force_n: stats_reduction(&p.tire_force_n, &c.tire_force_n),
+        };
+        let windows = passive
+            .windows
+            .iter()
+            .zip(&controlled.windows)
+            .map(|(p, c)| WindowReductions {
+                start_s: p.start_s,
+                end_s: p.end_s,
+                body_disp_m: window_reduction(&p.body_disp_m, &c.body_disp_m),
+                body_acc_m_s2: window_reduction(&p.body_acc_m_s2, &c.body_acc_m_s2),
+            })
+            .collect();
+        Comparison { passive, controlled, reduction_percent: Reduction { whole, windows } }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_difference_convention() {
+        // Table 6, 0–2 s: trough −3.49867 passive, −2.85341 semi-active → 0.64526.
+        assert!((difference(-3.49867, -2.85341) - 0.64526).abs() < 1e-12);
+        assert!((reduction_percent(2.0, 1.5).unwrap() - 25.0).abs() < 1e-12);
+        assert_eq!(reduction_percent(0.0, 1.0), None);
+    }
+
+    #[test]
+    fn windows_are_half_open_and_last_is_closed() {
+        // 4 s at 1 s rows: rows t = 0,1,2,3,4; windows of 2 s: [0,2) holds 0,1; [2,4] holds 2,3,4.
+        let mut m = MetricsAccumulator::new(4.0, 1.0, 2, 1.0);
+        for k in 0..5 {
+            let row = Row { t_s: k as f64, body_disp_m: k as f64, ..Default::default() };
+            m.add(&row);
+        }
+        let s = m.summary("t", 0);
+        assert_eq!(s.windows.len(), 2);
+        assert_eq!(s.windows[0].body_disp_m.peak, 1.0);
+        assert_eq!(s.windows[1].body_disp_m.trough, 2.0);
+        assert_eq!(s.windows[1].body_disp_m.peak, 4.0);
+        assert_eq!((s.windows[1].start_s, s.windows[1].end_s), (2.0, 4.0));
+        let rms = ((0.0 + 1.0 + 4.0 + 9.0 + 16.0) / 5.0f64).sqrt();
+        assert!((s.whole.body_disp_m.rms - rms).abs() < 1e-15);
+        assert_eq!(s.whole.body_disp_m.peak_to_valley, 4.0);
+    }
+}

@@ -1,0 +1,295 @@
+//! The quarter car with the hybrid damper (paper §3.4, eq. 17–22 as corrected in MODEL.md §4) and
+//! its one stepping function.
+
+use crate::damper::Damper;
+use crate::driver::{Coil, DriveMode, Driver};
+use crate::error::{positive, ModelError, Result};
+use crate::integrator::rk4_step;
+use crate::magnet::{MagnetCircuit, MagnetCoefficients, MagnetModel};
+
+/// Standard gravity, m/s² (MODEL.md §13).
+pub const GRAVITY: f64 = 9.80665;
+
+/// Masses and tyre.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Vehicle {
+    /// Sprung (body) mass `m_s`, kg.
+    pub sprung_mass: f64,
+    /// Unsprung (wheel) mass `m_u`, kg.
+    pub unsprung_mass: f64,
+    /// Tyre stiffness `k_t`, N/m.
+    pub tire_stiffness: f64,
+    /// Whether the tyre can lift off (tension limited to the static load `W`).
+    pub tire_liftoff: bool,
+}
+
+/// Everything physical about the plant: the parameters of MODEL.md §1–5.
+#[derive(Clone, Debug, PartialEq)]
+pub struct QuarterCar {
+    /// Masses and tyre.
+    pub vehicle: Vehicle,
+    /// Spring stiffness `k_s`, N/m.
+    pub spring_stiffness: f64,
+    /// The oil damper.
+    pub damper: Damper,
+    /// The magnetic circuit.
+    pub magnet: MagnetCircuit,
+    /// The coil.
+    pub coil: Coil,
+    /// The driver.
+    pub driver: Driver,
+}
+
+impl QuarterCar {
+    /// Checks every parameter and the static stability (MODEL.md §5).
+    pub fn validate(&self) -> Result<()> {
+        positive("vehicle.sprung_mass", self.vehicle.sprung_mass)?;
+        positive("vehicle.unsprung_mass", self.vehicle.unsprung_mass)?;
+        positive("vehicle.tire_stiffness", self.vehicle.tire_stiffness)?;
+        positive("spring.stiffness", self.spring_stiffness)?;
+        self.damper.validate()?;
+        self.magnet.validate()?;
+        self.driver.validate(&self.coil)?;
+        self.check_static_stability()
+    }
+
+    /// Whether the magnet acts at all (not in force mode, not the `none` model).
+    pub fn has_magnet(&self) -> bool {
+        self.driver.mode != DriveMode::Force && self.magnet.model != MagnetModel::None
+    }
+
+    /// Spring stiffness with the optional rod coupling of eq. 10, N/m.
+    pub fn effective_spring(&self) -> f64 {
+        self.spring_stiffness * (1.0 + self.damper.rod_coupling)
+    }
+
+    /// Rejects a static gap at which the tangent stiffness `k_tan(z0, i)` is not positive for some
+    /// current in `±min(I_max, U_max/R)`. `F_m` is largest at an end of that range.
+    pub fn check_static_stability(&self) -> Result<()> {
+        if !self.has_magnet() {
+            return Ok(());
+        }
+        let limit = self.driver.current_limit(&self.coil);
+        let spring = self.effective_spring();
+        let z0 = self.magnet.static_gap;
+        for current in [-limit, 0.0, limit] {
+            let k = self.magnet.tangent_stiffness(spring, z0, current);
+            if !(k > 0.0) {
+                return Err(ModelError::StaticallyUnstable {
+                    gap_m: z0,
+                    current_a: current,
+                    stiffness_n_per_m: k,
+                    spring_n_per_m: spring,
+                    magnet_n_per_m: spring - k,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The precomputed plant the stepper uses. Call [`QuarterCar::validate`] first.
+    pub fn plant(&self) -> Plant {
+        let magnet = self.magnet.coefficients();
+        let has_magnet = self.has_magnet();
+        let static_force = if has_magnet { magnet.force(self.magnet.static_gap, 0.0) } else { 0.0 };
+        Plant {
+            mode: self.driver.mode,
+            has_magnet,
+            inv_sprung: 1.0 / self.vehicle.sprung_mass,
+            inv_unsprung: 1.0 / self.vehicle.unsprung_mass,
+            spring: self.effective_spring(),
+            damper: self.damper.clone(),
+            tire_stiffness: self.vehicle.tire_stiffness,
+            tire_tension_limit: if self.vehicle.tire_liftoff {
+                (self.vehicle.sprung_mass + self.vehicle.unsprung_mass) * GRAVITY
+            } else {
+                f64::INFINITY
+            },
+            static_gap: self.magnet.static_gap,
+            stop_gap: self.magnet.stop_gap,
+            stop_stiffness: self.magnet.stop_stiffness.unwrap_or(100.0 * self.spring_stiffness),
+            magnet,
+            static_force,
+            resistance: self.coil.resistance,
+            inv_inductance: 1.0 / self.coil.inductance,
+            max_voltage: self.driver.max_voltage,
+            max_current: self.driver.max_current,
+            current_limit: self.driver.current_limit(&self.coil),
+            max_force: self.driver.max_force,
+        }
+    }
+}
+
+/// The state of the quarter car, deviations from the zero-current static equilibrium (SI).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct State {
+    /// Body displacement `x_s`, m.
+    pub body_disp: f64,
+    /// Wheel displacement `x_u`, m.
+    pub wheel_disp: f64,
+    /// Body velocity `ẋ_s`, m/s.
+    pub body_vel: f64,
+    /// Wheel velocity `ẋ_u`, m/s.
+    pub wheel_vel: f64,
+    /// Coil current `i`, A: a state in voltage mode only (0 in the other modes).
+    pub current: f64,
+}
+
+impl State {
+    fn to_array(self) -> [f64; 5] {
+        [self.body_disp, self.wheel_disp, self.body_vel, self.wheel_vel, self.current]
+    }
+
+    fn from_array(y: [f64; 5]) -> State {
+        State { body_disp: y[0], wheel_disp: y[1], body_vel: y[2], wheel_vel: y[3], current: y[4] }
+    }
+
+    /// The name of the first non-finite variable, if any.
+    pub fn non_finite(&self) -> Option<&'static str> {
+        let names = ["body_disp_m", "wheel_disp_m", "body_vel_m_s", "wheel_vel_m_s", "coil_current_a"];
+        self.to_array().iter().zip(names).find(|(v, _)| !v.is_finite()).map(|(_, n)| n)
+    }
+}
+
+/// What drives one step: the road at its start and end (linearly interpolated between) and the
+/// command held over it (V, A or N by driver mode).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepInput {
+    /// Road displacement at the start of the step, m.
+    pub road_start: f64,
+    /// Road displacement at the end of the step, m.
+    pub road_end: f64,
+    /// Driver command, held over the step.
+    pub command: f64,
+}
+
+/// Every force and rate at one instant (SI; signs as in the CSV columns of SCENARIO.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Evaluation {
+    /// True air gap `z = z0 + δ`, m.
+    pub gap: f64,
+    /// Attractive magnet force `F_m ≥ 0`, N.
+    pub magnet_force: f64,
+    /// Actuator force on the body `F_act`, N.
+    pub actuator_force: f64,
+    /// Damper force `F_d`, N (the body feels `−F_d`).
+    pub damper_force: f64,
+    /// Compression-stop force (pushes body up, wheel down), N.
+    pub stop_force: f64,
+    /// Dynamic tyre force on the wheel, N.
+    pub tire_force: f64,
+    /// Coil voltage the driver applies, V.
+    pub coil_voltage: f64,
+    /// Coil current, A.
+    pub coil_current: f64,
+    /// Body acceleration `ẍ_s`, m/s².
+    pub body_acc: f64,
+    /// Wheel acceleration `ẍ_u`, m/s².
+    pub wheel_acc: f64,
+    /// `di/dt`, A/s (voltage mode).
+    pub current_rate: f64,
+}
+
+/// The quarter car folded into the constants the stepper needs. Built by [`QuarterCar::plant`].
+#[derive(Clone, Debug)]
+pub struct Plant {
+    mode: DriveMode,
+    has_magnet: bool,
+    inv_sprung: f64,
+    inv_unsprung: f64,
+    spring: f64,
+    damper: Damper,
+    tire_stiffness: f64,
+    tire_tension_limit: f64,
+    static_gap: f64,
+    stop_gap: f64,
+    stop_stiffness: f64,
+    magnet: MagnetCoefficients,
+    static_force: f64,
+    resistance: f64,
+    inv_inductance: f64,
+    max_voltage: f64,
+    max_current: f64,
+    current_limit: f64,
+    max_force: f64,
+}
+
+impl Plant {
+    /// The driver mode.
+    pub fn mode(&self) -> DriveMode {
+        self.mode
+    }
+
+    /// All forces and rates at state `y` = [x_s, x_u, ẋ_s, ẋ_u, i], road `road`, command `command`.
+    #[inline(always)]
+    fn evaluate_array(&self, y: &[f64; 5], road: f64, command: f64) -> Evaluation {
+        let deflection = y[0] - y[1];
+        let rel_vel = y[2] - y[3];
+        let gap = self.static_gap + deflection;
+
+        let (coil_voltage, coil_current, current_rate) = match self.mode {
+            DriveMode::Current => {
+                let i = command.clamp(-self.current_limit, self.current_limit);
+                (self.resistance * i, i, 0.0)
+            }
+            DriveMode::Voltage => {
+                let i = y[4];
+                let mut u = command.clamp(-self.max_voltage, self.max_voltage);
+                // At the current limit the driver will not push the current further.
+                let limit_voltage = self.resistance * self.max_current;
+                if i.abs() >= self.max_current && u * i.signum() > limit_voltage {
+                    u = limit_voltage * i.signum();
+                }
+                (u, i, (u - self.resistance * i) * self.inv_inductance)
+            }
+            DriveMode::Force => (0.0, 0.0, 0.0),
+        };
+
+        let (magnet_force, actuator_force) = match self.mode {
+            DriveMode::Force => (0.0, command.clamp(-self.max_force, self.max_force)),
+            _ if self.has_magnet => {
+                let f = self.magnet.force(gap, coil_current);
+                (f, -(f - self.static_force))
+            }
+            _ => (0.0, 0.0),
+        };
+
+        let stop_force =
+            if gap < self.stop_gap { self.stop_stiffness * (self.stop_gap - gap) } else { 0.0 };
+        let damper_force = self.damper.force(rel_vel);
+        let tire_force = (self.tire_stiffness * (road - y[1])).max(-self.tire_tension_limit);
+        let suspension = -self.spring * deflection - damper_force + actuator_force + stop_force;
+
+        Evaluation {
+            gap,
+            magnet_force,
+            actuator_force,
+            damper_force,
+            stop_force,
+            tire_force,
+            coil_voltage,
+            coil_current,
+            body_acc: suspension * self.inv_sprung,
+            wheel_acc: (tire_force - suspension) * self.inv_unsprung,
+            current_rate,
+        }
+    }
+
+    /// All forces and rates at `state` with road displacement `road` and command `command`.
+    pub fn evaluate(&self, state: &State, road: f64, command: f64) -> Evaluation {
+        self.evaluate_array(&state.to_array(), road, command)
+    }
+
+    /// Advances `state` by one RK4 step of `h` seconds (MODEL.md §9): the road is linearly
+    /// interpolated between `input.road_start` and `input.road_end`, the command held.
+    #[inline]
+    pub fn step(&self, state: &mut State, input: &StepInput, h: f64) {
+        let mut y = state.to_array();
+        let road_delta = input.road_end - input.road_start;
+        rk4_step(&mut y, h, |tau, y| {
+            let e = self.evaluate_array(y, input.road_start + tau * road_delta, input.command);
+            [y[2], y[3], e.body_acc, e.wheel_acc, e.current_rate]
+        });
+        *state = State::from_array(y);
+    }
+}

@@ -1,0 +1,161 @@
+//! Road and shaker excitation (paper §3.3, eq. 11–16; MODEL.md §6).
+//!
+//! Every road is sampled on the simulation's step grid `t_k = k h` and linearly interpolated at
+//! RK4 stage times by the stepper. A [`RoadSpec`] describes a road; [`RoadSpec::generator`] makes
+//! the seeded sample stream for one run.
+
+mod events;
+pub mod iso8608;
+mod series;
+mod white_noise;
+
+pub use events::{Bump, SineWave, Step, Trapezoid};
+pub use iso8608::{FilteredNoise, Iso8608Class};
+pub use series::RecordedSeries;
+pub use white_noise::BandLimitedWhiteNoise;
+
+use crate::error::{positive, Result};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::sync::Arc;
+
+/// A displacement signal sampled on the step grid.
+pub trait Excitation {
+    /// Displacement at the next grid point, m. The first call gives `t = 0`, the k-th `t = k h`.
+    fn next_sample(&mut self) -> f64;
+}
+
+/// How an ISO 8608 road is generated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Iso8608Method {
+    /// Filtered white noise (eq. 16, corrected), MODEL.md §6 method 1.
+    FilteredNoise,
+    /// Harmonic superposition, MODEL.md §6 method 2 (not built yet).
+    Harmonic,
+}
+
+/// A road description, SI units.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RoadSpec {
+    /// ISO 8608 random road.
+    Iso8608 {
+        /// `G_q(n0)`, m³.
+        roughness: f64,
+        /// Driving speed, m/s.
+        speed: f64,
+        /// Lower spatial cut-off `n_low`, 1/m.
+        lower_cutoff: f64,
+        /// Generation method.
+        method: Iso8608Method,
+    },
+    /// Band-limited white noise, Simulink semantics.
+    WhiteNoise(BandLimitedWhiteNoise),
+    /// `A sin(2π f t)`.
+    Sine(SineWave),
+    /// Half-sine bump.
+    Bump(Bump),
+    /// Trapezoidal ramp–plateau–ramp.
+    Trapezoid(Trapezoid),
+    /// A step.
+    Step(Step),
+    /// A recorded series, linearly interpolated.
+    Series {
+        /// Times, s, strictly increasing.
+        times: Arc<Vec<f64>>,
+        /// Displacements, m.
+        values: Arc<Vec<f64>>,
+    },
+}
+
+/// The sample stream of one road for one run.
+#[derive(Clone, Debug)]
+pub enum RoadGenerator {
+    /// See [`FilteredNoise`].
+    FilteredNoise(FilteredNoise),
+    /// See [`white_noise::WhiteNoiseStream`].
+    WhiteNoise(white_noise::WhiteNoiseStream),
+    /// A deterministic function of time.
+    Deterministic {
+        /// The road.
+        spec: RoadSpec,
+        /// Step, s.
+        step: f64,
+        /// Next grid index.
+        k: u64,
+    },
+    /// See [`RecordedSeries`].
+    Series(RecordedSeries),
+}
+
+impl RoadSpec {
+    /// Checks the parameters; names the offending `road.*` key.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            RoadSpec::Iso8608 { roughness, speed, lower_cutoff, method } => {
+                positive("road.roughness", *roughness)?;
+                positive("road.speed", *speed)?;
+                positive("road.lower_cutoff", *lower_cutoff)?;
+                if *method == Iso8608Method::Harmonic {
+                    return Err(crate::ModelError::OutOfRange {
+                        key: "road.method",
+                        value: f64::NAN,
+                        requirement: "\"harmonic\" is not available yet; use \"filtered-noise\"",
+                    });
+                }
+                Ok(())
+            }
+            RoadSpec::WhiteNoise(w) => w.validate(),
+            RoadSpec::Sine(s) => s.validate(),
+            RoadSpec::Bump(b) => b.validate(),
+            RoadSpec::Trapezoid(t) => t.validate(),
+            RoadSpec::Step(s) => s.validate(),
+            RoadSpec::Series { times, values } => series::validate(times, values),
+        }
+    }
+
+    /// The seeded sample stream on the grid of step `h` for a run of `duration` seconds.
+    pub fn generator(&self, h: f64, duration: f64, seed: u64) -> Result<RoadGenerator> {
+        self.validate()?;
+        let rng = || ChaCha8Rng::seed_from_u64(seed);
+        Ok(match self {
+            RoadSpec::Iso8608 { roughness, speed, lower_cutoff, .. } => RoadGenerator::FilteredNoise(
+                FilteredNoise::new(*roughness, *speed, *lower_cutoff, h, rng()),
+            ),
+            RoadSpec::WhiteNoise(w) => RoadGenerator::WhiteNoise(w.stream(h, rng())),
+            RoadSpec::Series { times, values } => RoadGenerator::Series(RecordedSeries::new(
+                times.clone(),
+                values.clone(),
+                h,
+                duration,
+            )?),
+            _ => RoadGenerator::Deterministic { spec: self.clone(), step: h, k: 0 },
+        })
+    }
+
+    /// Displacement of a deterministic road at time `t`, m; `None` for random or recorded roads.
+    pub fn deterministic_at(&self, t: f64) -> Option<f64> {
+        match self {
+            RoadSpec::Sine(s) => Some(s.at(t)),
+            RoadSpec::Bump(b) => Some(b.at(t)),
+            RoadSpec::Trapezoid(tr) => Some(tr.at(t)),
+            RoadSpec::Step(s) => Some(s.at(t)),
+            _ => None,
+        }
+    }
+}
+
+impl Excitation for RoadGenerator {
+    #[inline]
+    fn next_sample(&mut self) -> f64 {
+        match self {
+            RoadGenerator::FilteredNoise(f) => f.next_sample(),
+            RoadGenerator::WhiteNoise(w) => w.next_sample(),
+            RoadGenerator::Deterministic { spec, step, k } => {
+                let t = *k as f64 * *step;
+                *k += 1;
+                spec.deterministic_at(t).unwrap_or(0.0)
+            }
+            RoadGenerator::Series(s) => s.next_sample(),
+        }
+    }
+}

@@ -1,0 +1,326 @@
+//! The simulation loop (MODEL.md §9, §13): fixed-step RK4, zero-order hold of the command at each
+//! control tick, recording at each output step through an [`Observer`].
+
+use crate::control::{Controller, ControllerSpec};
+use crate::error::{positive, whole_multiple, ModelError, Result};
+use crate::metrics::{MetricsAccumulator, Summary};
+use crate::quarter_car::{Plant, QuarterCar, State, StepInput};
+use crate::road::{Excitation, RoadGenerator, RoadSpec};
+use crate::sensors::{Measurement, SensorConfig, Sensors, Truth};
+use serde::{Deserialize, Serialize};
+
+/// Time settings of a run (SI).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimulationSettings {
+    /// Simulated time, s.
+    pub duration: f64,
+    /// RK4 step `h`, s. Default 0.1 ms.
+    pub step: f64,
+    /// Recording period, s, a multiple of `step`.
+    pub output_step: f64,
+    /// Window length of the windowed metrics, s, a multiple of `output_step`. Default 2 s.
+    pub window: f64,
+    /// Seed of every random source.
+    pub seed: u64,
+}
+
+impl Default for SimulationSettings {
+    fn default() -> Self {
+        SimulationSettings { duration: 10.0, step: 1e-4, output_step: 1e-3, window: 2.0, seed: 1 }
+    }
+}
+
+/// A fully resolved scenario: everything one run needs, in SI units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// Free-text name.
+    pub name: String,
+    /// Time settings.
+    pub simulation: SimulationSettings,
+    /// The plant.
+    pub quarter_car: QuarterCar,
+    /// The sensors.
+    pub sensors: SensorConfig,
+    /// The controller.
+    pub controller: ControllerSpec,
+    /// Control period `T_c`, s, a multiple of the step.
+    pub control_period: f64,
+    /// The road.
+    pub road: RoadSpec,
+}
+
+impl Scenario {
+    /// Checks every parameter and period; names the offending key.
+    pub fn validate(&self) -> Result<()> {
+        self.timing().map(|_| ())?;
+        self.quarter_car.validate()?;
+        self.sensors.validate()?;
+        self.controller.validate()?;
+        self.road.validate()
+    }
+
+    /// The same scenario with the coil off.
+    pub fn passive(&self) -> Scenario {
+        Scenario { controller: ControllerSpec::Passive, ..self.clone() }
+    }
+
+    /// Steps per control period, per output row, total steps, rows per window.
+    fn timing(&self) -> Result<Timing> {
+        let s = &self.simulation;
+        positive("simulation.step", s.step)?;
+        let per_output = whole_multiple("simulation.output_step", s.output_step, "simulation.step", s.step)?;
+        let per_control = whole_multiple("controller.period", self.control_period, "simulation.step", s.step)?;
+        let rows = whole_multiple("simulation.duration", s.duration, "simulation.output_step", s.output_step)?;
+        let rows_per_window =
+            whole_multiple("simulation.window", s.window, "simulation.output_step", s.output_step)?;
+        Ok(Timing {
+            per_control,
+            per_output,
+            steps: rows * per_output,
+            rows_per_window: rows_per_window as u64,
+        })
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Timing {
+    per_control: usize,
+    per_output: usize,
+    steps: usize,
+    rows_per_window: u64,
+}
+
+/// One recorded row: the columns of `timeseries.csv` (SCENARIO.md), SI.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct Row {
+    pub t_s: f64,
+    pub road_m: f64,
+    pub body_disp_m: f64,
+    pub wheel_disp_m: f64,
+    pub body_vel_m_s: f64,
+    pub wheel_vel_m_s: f64,
+    pub body_acc_m_s2: f64,
+    pub wheel_acc_m_s2: f64,
+    pub deflection_m: f64,
+    pub gap_m: f64,
+    pub coil_voltage_v: f64,
+    pub coil_current_a: f64,
+    pub magnet_force_n: f64,
+    pub actuator_force_n: f64,
+    pub damper_force_n: f64,
+    pub tire_force_n: f64,
+}
+
+impl Row {
+    /// The CSV header names, in column order.
+    pub const COLUMNS: [&'static str; 16] = [
+        "t_s",
+        "road_m",
+        "body_disp_m",
+        "wheel_disp_m",
+        "body_vel_m_s",
+        "wheel_vel_m_s",
+        "body_acc_m_s2",
+        "wheel_acc_m_s2",
+        "deflection_m",
+        "gap_m",
+        "coil_voltage_v",
+        "coil_current_a",
+        "magnet_force_n",
+        "actuator_force_n",
+        "damper_force_n",
+        "tire_force_n",
+    ];
+
+    /// The values in column order.
+    pub fn values(&self) -> [f64; 16] {
+        [
+            self.t_s,
+            self.road_m,
+            self.body_disp_m,
+            self.wheel_disp_m,
+            self.body_vel_m_s,
+            self.wheel_vel_m_s,
+            self.body_acc_m_s2,
+            self.wheel_acc_m_s2,
+            self.deflection_m,
+            self.gap_m,
+            self.coil_voltage_v,
+            self.coil_current_a,
+            self.magnet_force_n,
+            self.actuator_force_n,
+            self.damper_force_n,
+            self.tire_force_n,
+        ]
+    }
+}
+
+/// Receives each recorded row. The default does nothing, so a metrics-only run stores nothing.
+pub trait Observer {
+    /// Called for every recorded row, in time order.
+    fn observe(&mut self, _row: &Row) {}
+}
+
+/// Records nothing.
+impl Observer for () {}
+
+/// Stores every row in memory.
+#[derive(Clone, Debug, Default)]
+pub struct TimeSeries {
+    /// The rows, in time order.
+    pub rows: Vec<Row>,
+}
+
+impl Observer for TimeSeries {
+    fn observe(&mut self, row: &Row) {
+        self.rows.push(*row);
+    }
+}
+
+/// One run in progress: the plant, its state, the road, sensors and controller. Drive it with
+/// [`Simulation::run`], or step it in your own loop with [`Simulation::advance`].
+pub struct Simulation {
+    plant: Plant,
+    state: State,
+    road: RoadGenerator,
+    sensors: Sensors,
+    controller: Box<dyn Controller + Send>,
+    metrics: MetricsAccumulator,
+    timing: Timing,
+    h: f64,
+    k: usize,
+    command: f64,
+    road_now: f64,
+    name: String,
+    seed: u64,
+}
+
+impl Simulation {
+    /// Validates the scenario and sets the run up at `t = 0`, all states zero.
+    pub fn new(scenario: &Scenario) -> Result<Simulation> {
+        scenario.validate()?;
+        let timing = scenario.timing()?;
+        let s = &scenario.simulation;
+        let qc = &scenario.quarter_car;
+        let mut road = scenario.road.generator(s.step, s.duration, s.seed)?;
+        let range = qc.driver.command_range(&qc.coil);
+        Ok(Simulation {
+            plant: qc.plant(),
+            state: State::default(),
+            road_now: road.next_sample(),
+            road,
+            sensors: Sensors::new(scenario.sensors.clone(), scenario.control_period, s.seed),
+            controller: scenario.controller.build(scenario.control_period, range)?,
+            metrics: MetricsAccumulator::new(s.duration, s.output_step, timing.rows_per_window, qc.coil.resistance),
+            timing,
+            h: s.step,
+            k: 0,
+            command: 0.0,
+            name: scenario.name.clone(),
+            seed: s.seed,
+        })
+    }
+
+    /// Current simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.k as f64 * self.h
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Whether the run has reached its duration.
+    pub fn finished(&self) -> bool {
+        self.k >= self.timing.steps
+    }
+
+    /// The row at the current time with the command now held.
+    fn row(&self) -> Row {
+        let e = self.plant.evaluate(&self.state, self.road_now, self.command);
+        let s = &self.state;
+        Row {
+            t_s: self.time(),
+            road_m: self.road_now,
+            body_disp_m: s.body_disp,
+            wheel_disp_m: s.wheel_disp,
+            body_vel_m_s: s.body_vel,
+            wheel_vel_m_s: s.wheel_vel,
+            body_acc_m_s2: e.body_acc,
+            wheel_acc_m_s2: e.wheel_acc,
+            deflection_m: s.body_disp - s.wheel_disp,
+            gap_m: e.gap,
+            coil_voltage_v: e.coil_voltage,
+            coil_current_a: e.coil_current,
+            magnet_force_n: e.magnet_force,
+            actuator_force_n: e.actuator_force,
+            damper_force_n: e.damper_force,
+            tire_force_n: e.tire_force,
+        }
+    }
+
+    /// What the sensors see now.
+    fn truth(&self) -> Truth {
+        let e = self.plant.evaluate(&self.state, self.road_now, self.command);
+        Truth {
+            time: self.time(),
+            body_disp: self.state.body_disp,
+            wheel_disp: self.state.wheel_disp,
+            road: self.road_now,
+            body_acc: e.body_acc,
+        }
+    }
+
+    /// Runs the control tick and the recording due at the current time, then one RK4 step —
+    /// or, at the end, only the final recording. Returns the row if one was recorded.
+    pub fn advance(&mut self) -> Result<Option<Row>> {
+        let k = self.k;
+        let last = k >= self.timing.steps;
+        if !last && k % self.timing.per_control == 0 {
+            let m: Measurement = self.sensors.measure(&self.truth());
+            self.command = self.controller.update(&m);
+            if !self.command.is_finite() {
+                return Err(ModelError::NonFinite { time_s: self.time(), variable: "controller command" });
+            }
+        }
+        let row = (k % self.timing.per_output == 0).then(|| self.row());
+        if let Some(r) = &row {
+            self.metrics.add(r);
+        }
+        if !last {
+            let road_next = self.road.next_sample();
+            let input = StepInput { road_start: self.road_now, road_end: road_next, command: self.command };
+            self.plant.step(&mut self.state, &input, self.h);
+            self.road_now = road_next;
+            self.k += 1;
+            if let Some(variable) = self.state.non_finite() {
+                return Err(ModelError::NonFinite { time_s: self.time(), variable });
+            }
+        } else {
+            self.k += 1;
+        }
+        Ok(row)
+    }
+
+    /// Runs to the end, passing each recorded row to `observer`, and returns the summary.
+    pub fn run(mut self, observer: &mut impl Observer) -> Result<Summary> {
+        for _ in 0..=self.timing.steps {
+            if let Some(row) = self.advance()? {
+                observer.observe(&row);
+            }
+        }
+        Ok(self.summary())
+    }
+
+    /// The metrics of the rows recorded so far.
+    pub fn summary(&self) -> Summary {
+        self.metrics.summary(&self.name, self.seed)
+    }
+}
+
+/// Runs `scenario` to the end; each recorded row goes to `observer` (`&mut ()` for none).
+pub fn simulate(scenario: &Scenario, observer: &mut impl Observer) -> Result<Summary> {
+    Simulation::new(scenario)?.run(observer)
+}
