@@ -1,0 +1,152 @@
+//! `magdamp`: simulate, compare and inspect magnetoelectric hybrid damper scenarios.
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use magdamp_core::{simulate, Comparison, ModelError, Scenario, Summary, TimeSeries};
+use magdamp_scenario::{output, ScenarioError, PRESETS};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+mod table;
+
+/// Design, simulate and compare magnetoelectric hybrid hydraulic dampers.
+#[derive(Parser)]
+#[command(name = "magdamp", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario: writes DIR/timeseries.csv and DIR/summary.json.
+    Run {
+        /// A scenario file (TOML) or the name of an embedded preset.
+        scenario: String,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Run a scenario and its passive twin; writes DIR/passive, DIR/controlled and
+    /// DIR/comparison.json, and prints the paper's Table 6/7 layout.
+    Compare {
+        /// A scenario file (TOML) or the name of an embedded preset.
+        scenario: String,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// List the embedded presets.
+    Presets,
+    /// Print a preset as TOML that `run` accepts back.
+    Show {
+        /// The preset's name.
+        preset: String,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match execute(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("magdamp: error: {err:#}");
+            ExitCode::from(exit_code(&err))
+        }
+    }
+}
+
+/// 2 for bad input (a scenario the model rejects), 1 for a run that failed on its own.
+fn exit_code(err: &anyhow::Error) -> u8 {
+    let diverged = |m: &ModelError| matches!(m, ModelError::NonFinite { .. });
+    for cause in err.chain() {
+        if let Some(m) = cause.downcast_ref::<ModelError>() {
+            return if diverged(m) { 1 } else { 2 };
+        }
+        if let Some(s) = cause.downcast_ref::<ScenarioError>() {
+            return match s {
+                ScenarioError::Io { .. } => 1,
+                ScenarioError::Model(m) if diverged(m) => 1,
+                _ => 2,
+            };
+        }
+    }
+    1
+}
+
+fn execute(command: Command) -> Result<()> {
+    match command {
+        Command::Run { scenario, out } => run(&scenario, &out),
+        Command::Compare { scenario, out } => compare(&scenario, &out),
+        Command::Presets => {
+            for p in &PRESETS {
+                println!("{:<8} {}", p.name, p.description);
+            }
+            Ok(())
+        }
+        Command::Show { preset } => {
+            let p = magdamp_scenario::preset(&preset).ok_or_else(|| ScenarioError::NotFound {
+                name: preset.clone(),
+                available: PRESETS.iter().map(|p| p.name).collect::<Vec<_>>().join(", "),
+            })?;
+            print!("{}", p.toml);
+            Ok(())
+        }
+    }
+}
+
+fn load(scenario: &str) -> Result<Scenario> {
+    Ok(magdamp_scenario::load(scenario)?)
+}
+
+/// Runs with the time series recorded.
+fn simulate_recorded(scenario: &Scenario) -> Result<(TimeSeries, Summary)> {
+    let mut series = TimeSeries::default();
+    let summary = simulate(scenario, &mut series)
+        .with_context(|| format!("scenario \"{}\"", scenario.name))?;
+    Ok((series, summary))
+}
+
+fn write_run(dir: &Path, series: &TimeSeries, summary: &Summary) -> Result<()> {
+    let [csv, json] = output::run_outputs(dir);
+    output::write_timeseries(&csv, &series.rows)?;
+    output::write_summary(&json, summary)?;
+    Ok(())
+}
+
+fn run(scenario: &str, out: &Path) -> Result<()> {
+    let scenario = load(scenario)?;
+    output::clear(&output::run_outputs(out))?;
+    let (series, summary) = simulate_recorded(&scenario)?;
+    write_run(out, &series, &summary)?;
+    println!(
+        "{}: {} rows, body displacement RMS {:.4} mm, body acceleration RMS {:.4} m/s^2 -> {}",
+        scenario.name,
+        series.rows.len(),
+        summary.whole.body_disp_m.rms * 1e3,
+        summary.whole.body_acc_m_s2.rms,
+        out.display()
+    );
+    Ok(())
+}
+
+fn compare(scenario: &str, out: &Path) -> Result<()> {
+    let controlled = load(scenario)?;
+    let passive = controlled.passive();
+    let (passive_dir, controlled_dir) = (out.join("passive"), out.join("controlled"));
+    let comparison_path = out.join("comparison.json");
+    let mut stale = output::run_outputs(&passive_dir).to_vec();
+    stale.extend(output::run_outputs(&controlled_dir));
+    stale.push(comparison_path.clone());
+    output::clear(&stale)?;
+
+    let (p_series, p_summary) = simulate_recorded(&passive).context("passive run")?;
+    let (c_series, c_summary) = simulate_recorded(&controlled).context("controlled run")?;
+    let comparison = Comparison::new(p_summary, c_summary);
+    write_run(&passive_dir, &p_series, &comparison.passive)?;
+    write_run(&controlled_dir, &c_series, &comparison.controlled)?;
+    output::write_comparison(&comparison_path, &comparison)?;
+    print!("{}", table::render(&controlled, &comparison));
+    println!("\nwritten: {}", out.display());
+    Ok(())
+}

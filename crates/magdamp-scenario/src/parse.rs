@@ -1,0 +1,351 @@
+//! From a TOML table to a [`Scenario`] (SCENARIO.md's keys and units).
+
+use crate::error::{Result, ScenarioError};
+use crate::reader::Section;
+use magdamp_core::control::{ControllerSpec, PidConfig, PidMeasure};
+use magdamp_core::road::{
+    BandLimitedWhiteNoise, Bump, Iso8608Class, Iso8608Method, RoadSpec, SineWave, Step, Trapezoid,
+};
+use magdamp_core::{
+    Coil, Damper, DriveMode, Driver, MagnetCircuit, MagnetModel, Orifice, QuarterCar, Scenario,
+    SensorConfig, SimulationSettings, Vehicle,
+};
+use magdamp_units::Dimension as D;
+use std::path::Path;
+use std::sync::Arc;
+use toml::Table;
+
+/// The top-level sections a scenario may have.
+const SECTIONS: [&str; 9] =
+    ["simulation", "vehicle", "spring", "damper", "magnet", "coil", "driver", "sensors", "controller"];
+
+/// Builds a scenario from a fully merged table. Relative road-file paths are taken from
+/// `base_dir`.
+pub(crate) fn scenario(table: &Table, base_dir: &Path) -> Result<Scenario> {
+    let root = Section::new("", table);
+    let name = root.string("name")?.unwrap_or("unnamed").to_string();
+    root.string("preset")?; // already applied by the loader
+
+    let simulation = simulation(&root.section("simulation")?)?;
+    let vehicle = vehicle(&root.section("vehicle")?)?;
+    let spring = root.section("spring")?;
+    let spring_stiffness = spring.required("stiffness", D::STIFFNESS)?;
+    spring.finish("")?;
+    let damper = damper(&root.section("damper")?)?;
+    let magnet = magnet(&root.section("magnet")?)?;
+    let driver = driver(&root.section("driver")?)?;
+    let coil = coil(&root.section("coil")?, driver.mode)?;
+    let sensors = sensors(&root.section("sensors")?)?;
+    let (controller, control_period) =
+        controller(&root.section("controller")?, driver.mode, simulation.step)?;
+    let road = road(&root.section("road")?, base_dir)?;
+    root.finish(&format!("sections: {}, road", SECTIONS.join(", ")))?;
+
+    let scenario = Scenario {
+        name,
+        simulation,
+        quarter_car: QuarterCar { vehicle, spring_stiffness, damper, magnet, coil, driver },
+        sensors,
+        controller,
+        control_period,
+        road,
+    };
+    scenario.validate()?;
+    Ok(scenario)
+}
+
+fn simulation(s: &Section) -> Result<SimulationSettings> {
+    let d = SimulationSettings::default();
+    let settings = SimulationSettings {
+        duration: s.required("duration", D::TIME)?,
+        step: s.or("step", D::TIME, d.step)?,
+        output_step: s.or("output_step", D::TIME, d.output_step)?,
+        window: s.or("window", D::TIME, d.window)?,
+        seed: s.count("seed")?.unwrap_or(d.seed),
+    };
+    s.finish("")?;
+    Ok(settings)
+}
+
+fn vehicle(s: &Section) -> Result<Vehicle> {
+    let v = Vehicle {
+        sprung_mass: s.required("sprung_mass", D::MASS)?,
+        unsprung_mass: s.required("unsprung_mass", D::MASS)?,
+        tire_stiffness: s.required("tire_stiffness", D::STIFFNESS)?,
+        tire_liftoff: s.boolean("tire_liftoff")?.unwrap_or(true),
+    };
+    s.finish("")?;
+    Ok(v)
+}
+
+fn damper(s: &Section) -> Result<Damper> {
+    let linear = s.required("damping", D::DAMPING)?;
+    let rod_coupling = s.boolean("rod_coupling")?.unwrap_or(false);
+    let quadratic = s.quantity("quadratic", D::QUADRATIC_DAMPING)?;
+    let damper = if s.has("orifice") {
+        if quadratic.is_some() {
+            return Err(ScenarioError::BadValue {
+                key: s.key("quadratic"),
+                reason: "give either damper.quadratic or [damper.orifice], not both".into(),
+            });
+        }
+        let o = s.section("orifice")?;
+        let orifice = Orifice {
+            rod_diameter: o.required("rod_diameter", D::LENGTH)?,
+            cylinder_diameter: o.required("cylinder_diameter", D::LENGTH)?,
+            hole_diameter: o.required("hole_diameter", D::LENGTH)?,
+            holes: o.number("holes")?.ok_or_else(|| o.missing("holes", ""))?,
+            discharge_coefficient: o.number("discharge_coefficient")?.ok_or_else(|| o.missing("discharge_coefficient", ""))?,
+            correction_coefficient: o.number("correction_coefficient")?.unwrap_or(1.0),
+            oil_density: o.required("oil_density", D::DENSITY)?,
+        };
+        o.finish("")?;
+        Damper::from_orifice(linear, &orifice, rod_coupling)?
+    } else {
+        if rod_coupling {
+            return Err(ScenarioError::BadValue {
+                key: s.key("rod_coupling"),
+                reason: "needs [damper.orifice] for the rod and cylinder areas".into(),
+            });
+        }
+        Damper { linear, quadratic: quadratic.unwrap_or(0.0), rod_coupling: 0.0 }
+    };
+    s.finish("")?;
+    Ok(damper)
+}
+
+fn magnet(s: &Section) -> Result<MagnetCircuit> {
+    let model = s
+        .choice(
+            "model",
+            &[
+                ("hybrid", MagnetModel::Hybrid),
+                ("electromagnet", MagnetModel::Electromagnet),
+                ("none", MagnetModel::None),
+            ],
+        )?
+        .unwrap_or(if s.is_empty() { MagnetModel::None } else { MagnetModel::Hybrid });
+    let active = model != MagnetModel::None;
+    let hybrid = model == MagnetModel::Hybrid;
+    // Keys a model needs are required; keys it ignores may still be given (and are ignored).
+    let need = |key: &str, dim: D, needed: bool| -> Result<f64> {
+        match s.quantity(key, dim)? {
+            Some(v) => Ok(v),
+            None if needed => Err(s.missing(key, &format!(" (magnet.model = \"{}\")", model_name(model)))),
+            None => Ok(0.0),
+        }
+    };
+    let m = MagnetCircuit {
+        model,
+        core_area: need("core_area", D::AREA, active)?,
+        pole_area: need("pole_area", D::AREA, hybrid)?,
+        coercivity: need("coercivity", D::MAGNETIC_FIELD, hybrid)?,
+        thickness: need("thickness", D::LENGTH, hybrid)?,
+        relative_permeability: match s.number("relative_permeability")? {
+            Some(v) => v,
+            None if hybrid => return Err(s.missing("relative_permeability", " (≈1.05 for NdFeB)")),
+            None => 1.0,
+        },
+        turns: match s.number("turns")? {
+            Some(v) => v,
+            None if active => return Err(s.missing("turns", "")),
+            None => 0.0,
+        },
+        static_gap: match s.quantity("static_gap", D::LENGTH)? {
+            Some(z) => z,
+            None if active => return Err(s.missing("static_gap", "")),
+            None => 15e-3,
+        },
+        stop_gap: s.or("stop_gap", D::LENGTH, 1e-3)?,
+        stop_stiffness: s.quantity("stop_stiffness", D::STIFFNESS)?,
+    };
+    s.finish("")?;
+    Ok(m)
+}
+
+fn model_name(m: MagnetModel) -> &'static str {
+    match m {
+        MagnetModel::Hybrid => "hybrid",
+        MagnetModel::Electromagnet => "electromagnet",
+        MagnetModel::None => "none",
+    }
+}
+
+fn driver(s: &Section) -> Result<Driver> {
+    let mode = s
+        .choice(
+            "mode",
+            &[("voltage", DriveMode::Voltage), ("current", DriveMode::Current), ("force", DriveMode::Force)],
+        )?
+        .ok_or_else(|| s.missing("mode", " (\"voltage\", \"current\" or \"force\")"))?;
+    let d = Driver {
+        mode,
+        max_voltage: s.required("max_voltage", D::VOLTAGE)?,
+        max_current: s.required("max_current", D::CURRENT)?,
+        max_force: match s.quantity("max_force", D::FORCE)? {
+            Some(f) => f,
+            None if mode == DriveMode::Force => return Err(s.missing("max_force", " (driver.mode = \"force\")")),
+            None => 0.0,
+        },
+    };
+    s.finish("")?;
+    Ok(d)
+}
+
+fn coil(s: &Section, mode: DriveMode) -> Result<Coil> {
+    let c = Coil {
+        resistance: s.required("resistance", D::RESISTANCE)?,
+        inductance: match s.quantity("inductance", D::INDUCTANCE)? {
+            Some(l) => l,
+            None if mode == DriveMode::Voltage => {
+                return Err(s.missing("inductance", " (driver.mode = \"voltage\")"))
+            }
+            None => 0.0,
+        },
+    };
+    s.finish("")?;
+    Ok(c)
+}
+
+fn sensors(s: &Section) -> Result<SensorConfig> {
+    let d = SensorConfig::default();
+    let c = SensorConfig {
+        quantization: s.or("quantization", D::LENGTH, d.quantization)?,
+        noise: s.or("noise", D::LENGTH, d.noise)?,
+        latency_ticks: s.count("latency_ticks")?.unwrap_or(0) as usize,
+        acceleration_quantization: s.or("acceleration_quantization", D::ACCELERATION, 0.0)?,
+        acceleration_noise: s.or("acceleration_noise", D::ACCELERATION, 0.0)?,
+        velocity_filter: s.or("velocity_filter", D::TIME, d.velocity_filter)?,
+    };
+    s.finish("")?;
+    Ok(c)
+}
+
+/// The dimension of a command in `mode`.
+fn command_dimension(mode: DriveMode) -> D {
+    match mode {
+        DriveMode::Voltage => D::VOLTAGE,
+        DriveMode::Current => D::CURRENT,
+        DriveMode::Force => D::FORCE,
+    }
+}
+
+fn controller(s: &Section, mode: DriveMode, step: f64) -> Result<(ControllerSpec, f64)> {
+    let kind = s
+        .string("kind")?
+        .ok_or_else(|| s.missing("kind", " (\"passive\", \"constant\" or \"pid\")"))?;
+    let period = s.or("period", D::TIME, step)?;
+    let out = command_dimension(mode);
+    let spec = match kind {
+        "passive" => ControllerSpec::Passive,
+        "constant" => ControllerSpec::Constant {
+            value: s.quantity("value", out)?.ok_or_else(|| s.missing("value", &format!(" (in {})", mode.unit())))?,
+        },
+        "pid" => ControllerSpec::Pid(PidConfig {
+            measure: s
+                .choice(
+                    "measure",
+                    &[("body_displacement", PidMeasure::BodyDisplacement), ("deflection", PidMeasure::Deflection)],
+                )?
+                .unwrap_or(PidMeasure::BodyDisplacement),
+            setpoint: s.or("setpoint", D::LENGTH, 0.0)?,
+            kp: s.number("kp")?.unwrap_or(0.0),
+            ki: s.number("ki")?.unwrap_or(0.0),
+            kd: s.number("kd")?.unwrap_or(0.0),
+            derivative_filter: s.or("derivative_filter", D::TIME, 0.0)?,
+            bias: s.number("bias")?.unwrap_or(0.0),
+            output_min: s.quantity("output_min", out)?,
+            output_max: s.quantity("output_max", out)?,
+        }),
+        other => {
+            return Err(ScenarioError::BadValue {
+                key: s.key("kind"),
+                reason: format!("\"{other}\" is not one of \"passive\", \"constant\", \"pid\""),
+            })
+        }
+    };
+    s.finish(&format!("controller.kind = \"{kind}\""))?;
+    Ok((spec, period))
+}
+
+fn road(s: &Section, base_dir: &Path) -> Result<RoadSpec> {
+    let kind = s.string("kind")?.ok_or_else(|| {
+        s.missing("kind", " (\"iso8608\", \"white-noise\", \"sine\", \"bump\", \"trapezoid\", \"step\" or \"file\")")
+    })?;
+    let spec = match kind {
+        "iso8608" => {
+            let roughness = match (s.string("class")?, s.quantity("roughness", D::ROUGHNESS)?) {
+                (Some(c), None) => Iso8608Class::from_letter(c)
+                    .ok_or_else(|| ScenarioError::BadValue {
+                        key: s.key("class"),
+                        reason: format!("\"{c}\" is not an ISO 8608 class A..H"),
+                    })?
+                    .roughness(),
+                (None, Some(r)) => r,
+                (Some(_), Some(_)) => {
+                    return Err(ScenarioError::BadValue {
+                        key: s.key("roughness"),
+                        reason: "give road.class or road.roughness, not both".into(),
+                    })
+                }
+                (None, None) => return Err(s.missing("class", " (or road.roughness)")),
+            };
+            RoadSpec::Iso8608 {
+                roughness,
+                speed: s.required("speed", D::VELOCITY)?,
+                lower_cutoff: s.or("lower_cutoff", D::SPATIAL_FREQUENCY, 0.01)?,
+                method: s
+                    .choice(
+                        "method",
+                        &[("filtered-noise", Iso8608Method::FilteredNoise), ("harmonic", Iso8608Method::Harmonic)],
+                    )?
+                    .unwrap_or(Iso8608Method::FilteredNoise),
+            }
+        }
+        "white-noise" => RoadSpec::WhiteNoise(BandLimitedWhiteNoise {
+            power: s.required("power", D::WHITE_NOISE_POWER)?,
+            sample_time: s.required("sample_time", D::TIME)?,
+            gain: s.number("gain")?.unwrap_or(1.0),
+            limit: s.quantity("limit", D::LENGTH)?,
+            cutoff: s.quantity("cutoff", D::FREQUENCY)?,
+        }),
+        "sine" => RoadSpec::Sine(SineWave {
+            amplitude: s.required("amplitude", D::LENGTH)?,
+            frequency: s.required("frequency", D::FREQUENCY)?,
+        }),
+        "bump" => RoadSpec::Bump(Bump {
+            height: s.required("height", D::LENGTH)?,
+            length: s.required("length", D::LENGTH)?,
+            start: s.or("start", D::TIME, 0.0)?,
+            speed: s.required("speed", D::VELOCITY)?,
+        }),
+        "trapezoid" => RoadSpec::Trapezoid(Trapezoid {
+            height: s.required("height", D::LENGTH)?,
+            ramp_length: s.required("ramp_length", D::LENGTH)?,
+            top_length: s.required("top_length", D::LENGTH)?,
+            start: s.or("start", D::TIME, 0.0)?,
+            speed: s.required("speed", D::VELOCITY)?,
+        }),
+        "step" => RoadSpec::Step(Step {
+            height: s.required("height", D::LENGTH)?,
+            start: s.or("start", D::TIME, 0.0)?,
+        }),
+        "file" => {
+            let path = s.string("path")?.ok_or_else(|| s.missing("path", " (a CSV file)"))?;
+            let time_column = s.string("time_column")?.unwrap_or("t_s");
+            let value_column = s.string("displacement_column")?.unwrap_or("road_m");
+            let (times, values) = crate::output::read_record(&base_dir.join(path), time_column, value_column)?;
+            RoadSpec::Series { times: Arc::new(times), values: Arc::new(values) }
+        }
+        other => {
+            return Err(ScenarioError::BadValue {
+                key: s.key("kind"),
+                reason: format!(
+                    "\"{other}\" is not one of \"iso8608\", \"white-noise\", \"sine\", \"bump\", \"trapezoid\", \"step\", \"file\""
+                ),
+            })
+        }
+    };
+    s.finish(&format!("keys that do not belong to road.kind = \"{kind}\" are errors"))?;
+    Ok(spec)
+}

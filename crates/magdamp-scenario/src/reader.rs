@@ -1,0 +1,183 @@
+//! Reading one TOML section: typed, unit-checked lookups that remember which keys were read, so
+//! that whatever is left over is reported as an unknown key.
+
+use crate::error::{Result, ScenarioError};
+use magdamp_units::{parse_quantity, Dimension};
+use std::cell::RefCell;
+use std::collections::BTreeSet;
+use toml::{Table, Value};
+
+/// A TOML table being read, with its dotted name for messages.
+pub(crate) struct Section<'a> {
+    name: String,
+    table: &'a Table,
+    read: RefCell<BTreeSet<String>>,
+}
+
+static EMPTY: std::sync::OnceLock<Table> = std::sync::OnceLock::new();
+
+fn type_name(v: &Value) -> &'static str {
+    match v {
+        Value::String(_) => "a string",
+        Value::Integer(_) => "an integer",
+        Value::Float(_) => "a number",
+        Value::Boolean(_) => "a boolean",
+        Value::Datetime(_) => "a date",
+        Value::Array(_) => "an array",
+        Value::Table(_) => "a table",
+    }
+}
+
+impl<'a> Section<'a> {
+    pub(crate) fn new(name: &str, table: &'a Table) -> Self {
+        Section { name: name.to_string(), table, read: RefCell::new(BTreeSet::new()) }
+    }
+
+    /// The sub-table `key` of the root (or an empty one), as a section.
+    pub(crate) fn section(&self, key: &str) -> Result<Section<'a>> {
+        self.read.borrow_mut().insert(key.to_string());
+        let name = self.key(key);
+        match self.table.get(key) {
+            None => Ok(Section::new(&name, EMPTY.get_or_init(Table::new))),
+            Some(Value::Table(t)) => Ok(Section::new(&name, t)),
+            Some(v) => Err(ScenarioError::WrongType {
+                key: name,
+                expected: "a table".into(),
+                found: type_name(v).into(),
+            }),
+        }
+    }
+
+    pub(crate) fn has(&self, key: &str) -> bool {
+        self.table.contains_key(key)
+    }
+
+    pub(crate) fn is_empty(&self) -> bool {
+        self.table.is_empty()
+    }
+
+    pub(crate) fn key(&self, key: &str) -> String {
+        if self.name.is_empty() {
+            key.to_string()
+        } else {
+            format!("{}.{}", self.name, key)
+        }
+    }
+
+    fn get(&self, key: &str) -> Option<&'a Value> {
+        self.read.borrow_mut().insert(key.to_string());
+        self.table.get(key)
+    }
+
+    fn wrong_type(&self, key: &str, expected: &str, v: &Value) -> ScenarioError {
+        ScenarioError::WrongType {
+            key: self.key(key),
+            expected: expected.into(),
+            found: type_name(v).into(),
+        }
+    }
+
+    pub(crate) fn missing(&self, key: &str, hint: &str) -> ScenarioError {
+        ScenarioError::MissingKey { key: self.key(key), hint: hint.to_string() }
+    }
+
+    /// A quantity of dimension `dim`, in SI: a bare number (taken as SI) or `"value unit"`.
+    pub(crate) fn quantity(&self, key: &str, dim: Dimension) -> Result<Option<f64>> {
+        let value = match self.get(key) {
+            None => return Ok(None),
+            Some(Value::Integer(i)) => *i as f64,
+            Some(Value::Float(f)) => *f,
+            Some(Value::String(text)) => {
+                let q = parse_quantity(text)
+                    .map_err(|source| ScenarioError::BadQuantity { key: self.key(key), source })?;
+                if q.dimension != dim {
+                    return Err(ScenarioError::WrongDimension {
+                        key: self.key(key),
+                        text: text.clone(),
+                        found: q.dimension.describe(),
+                        expected: dim.describe(),
+                    });
+                }
+                q.value
+            }
+            Some(v) => return Err(self.wrong_type(key, &format!("a {}", dim.describe()), v)),
+        };
+        if !value.is_finite() {
+            return Err(ScenarioError::BadValue { key: self.key(key), reason: "must be finite".into() });
+        }
+        Ok(Some(value))
+    }
+
+    /// A required quantity.
+    pub(crate) fn required(&self, key: &str, dim: Dimension) -> Result<f64> {
+        self.quantity(key, dim)?.ok_or_else(|| self.missing(key, ""))
+    }
+
+    /// A quantity with a default.
+    pub(crate) fn or(&self, key: &str, dim: Dimension, default: f64) -> Result<f64> {
+        Ok(self.quantity(key, dim)?.unwrap_or(default))
+    }
+
+    /// A dimensionless number (also accepted as a string without unit).
+    pub(crate) fn number(&self, key: &str) -> Result<Option<f64>> {
+        self.quantity(key, Dimension::NONE)
+    }
+
+    /// A whole number ≥ 0.
+    pub(crate) fn count(&self, key: &str) -> Result<Option<u64>> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(Value::Integer(i)) if *i >= 0 => Ok(Some(*i as u64)),
+            Some(Value::Integer(_)) => Err(ScenarioError::BadValue {
+                key: self.key(key),
+                reason: "must be zero or positive".into(),
+            }),
+            Some(v) => Err(self.wrong_type(key, "a whole number", v)),
+        }
+    }
+
+    pub(crate) fn string(&self, key: &str) -> Result<Option<&'a str>> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(Value::String(s)) => Ok(Some(s.as_str())),
+            Some(v) => Err(self.wrong_type(key, "a string", v)),
+        }
+    }
+
+    pub(crate) fn boolean(&self, key: &str) -> Result<Option<bool>> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(Value::Boolean(b)) => Ok(Some(*b)),
+            Some(v) => Err(self.wrong_type(key, "true or false", v)),
+        }
+    }
+
+    /// One of `choices`, by name.
+    pub(crate) fn choice<T: Copy>(&self, key: &str, choices: &[(&str, T)]) -> Result<Option<T>> {
+        let Some(s) = self.string(key)? else { return Ok(None) };
+        choices.iter().find(|(n, _)| *n == s).map(|(_, v)| Some(*v)).ok_or_else(|| {
+            let names: Vec<String> = choices.iter().map(|(n, _)| format!("\"{n}\"")).collect();
+            ScenarioError::BadValue {
+                key: self.key(key),
+                reason: format!("\"{s}\" is not one of {}", names.join(", ")),
+            }
+        })
+    }
+
+    /// Fails on the first key that was not read; `context` explains why keys may not belong.
+    pub(crate) fn finish(&self, context: &str) -> Result<()> {
+        let read = self.read.borrow();
+        match self.table.keys().find(|k| !read.contains(k.as_str())) {
+            None => Ok(()),
+            Some(k) => {
+                let known: Vec<&str> = read.iter().map(String::as_str).collect();
+                let hint = if context.is_empty() {
+                    format!(" (keys here: {})", known.join(", "))
+                } else {
+                    format!(" ({context}; keys here: {})", known.join(", "))
+                };
+                Err(ScenarioError::UnknownKey { key: self.key(k), hint })
+            }
+        }
+    }
+}
