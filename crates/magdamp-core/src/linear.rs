@@ -6,7 +6,8 @@
 //! stiffness included) and the linear damping `c` only.
 
 use crate::quarter_car::QuarterCar;
-use nalgebra::{Complex, Matrix4, Matrix4x2};
+pub use nalgebra::Complex;
+use nalgebra::{Matrix4, Matrix4x2};
 
 /// `Ẋ = A X + B U`, `Y = C X + D U`.
 #[derive(Clone, Debug, PartialEq)]
