@@ -87,7 +87,11 @@ fn execute(command: Command) -> Result<()> {
         Command::Show { preset } => {
             let p = magdamp_scenario::preset(&preset).ok_or_else(|| ScenarioError::NotFound {
                 name: preset.clone(),
-                available: PRESETS.iter().map(|p| p.name).collect::<Vec<_>>().join(", "),
+                available: PRESETS
+                    .iter()
+                    .map(|p| p.name)
+                    .collect::<Vec<_>>()
+                    .join(", "),
             })?;
             print!("{}", p.toml);
             Ok(())
@@ -115,8 +119,9 @@ fn write_run(dir: &Path, series: &TimeSeries, summary: &Summary) -> Result<()> {
 }
 
 fn run(scenario: &str, out: &Path) -> Result<()> {
-    let scenario = load(scenario)?;
+    // Earlier results go first, so that no failure below leaves files that look like this run's.
     output::clear(&output::run_outputs(out))?;
+    let scenario = load(scenario)?;
     let (series, summary) = simulate_recorded(&scenario)?;
     write_run(out, &series, &summary)?;
     println!(
@@ -131,14 +136,14 @@ fn run(scenario: &str, out: &Path) -> Result<()> {
 }
 
 fn compare(scenario: &str, out: &Path) -> Result<()> {
-    let controlled = load(scenario)?;
-    let passive = controlled.passive();
     let (passive_dir, controlled_dir) = (out.join("passive"), out.join("controlled"));
     let comparison_path = out.join("comparison.json");
     let mut stale = output::run_outputs(&passive_dir).to_vec();
     stale.extend(output::run_outputs(&controlled_dir));
     stale.push(comparison_path.clone());
     output::clear(&stale)?;
+    let controlled = load(scenario)?;
+    let passive = controlled.passive();
 
     let (p_series, p_summary) = simulate_recorded(&passive).context("passive run")?;
     let (c_series, c_summary) = simulate_recorded(&controlled).context("controlled run")?;

@@ -32,10 +32,13 @@ fn windowed(
     for (p, s) in c.passive.windows.iter().zip(&c.controlled.windows) {
         let (pw, sw) = (pick(p), pick(s));
         let span = format!("{}–{}", trim(p.start_s), trim(p.end_s));
-        for (i, (label, pv, sv)) in
-            [("Trough", pw.trough, sw.trough), ("Peak", pw.peak, sw.peak), ("RMS", pw.rms, sw.rms)]
-                .into_iter()
-                .enumerate()
+        for (i, (label, pv, sv)) in [
+            ("Trough", pw.trough, sw.trough),
+            ("Peak", pw.peak, sw.peak),
+            ("RMS", pw.rms, sw.rms),
+        ]
+        .into_iter()
+        .enumerate()
         {
             let _ = writeln!(
                 out,
@@ -68,9 +71,26 @@ pub fn render(scenario: &Scenario, c: &Comparison) -> String {
         scenario.simulation.seed,
         trim(scenario.simulation.duration)
     );
-    let _ = writeln!(out, "difference = |passive| − |semi-active|; reduction = difference / |passive|");
-    windowed(&mut out, "Body displacement (paper Table 6 layout)", "mm", 1e3, c, |w| w.body_disp_m);
-    windowed(&mut out, "Body acceleration (paper Table 7 layout)", "m/s²", 1.0, c, |w| w.body_acc_m_s2);
+    let _ = writeln!(
+        out,
+        "difference = |passive| − |semi-active|; reduction = difference / |passive|"
+    );
+    windowed(
+        &mut out,
+        "Body displacement (paper Table 6 layout)",
+        "mm",
+        1e3,
+        c,
+        |w| w.body_disp_m,
+    );
+    windowed(
+        &mut out,
+        "Body acceleration (paper Table 7 layout)",
+        "m/s²",
+        1.0,
+        c,
+        |w| w.body_acc_m_s2,
+    );
 
     let _ = writeln!(out, "\nWhole run");
     let _ = writeln!(
@@ -78,12 +98,36 @@ pub fn render(scenario: &Scenario, c: &Comparison) -> String {
         "{:<24} {:>14} {:>14} {:>12} {:>14}",
         "", "Passive", "Semi-active", "RMS red.", "Peak-to-valley red."
     );
-    let (p, s, r) = (&c.passive.whole, &c.controlled.whole, &c.reduction_percent.whole);
+    let (p, s, r) = (
+        &c.passive.whole,
+        &c.controlled.whole,
+        &c.reduction_percent.whole,
+    );
     let rows = [
-        ("body displacement (mm)", p.body_disp_m.rms * 1e3, s.body_disp_m.rms * 1e3, r.body_disp_m),
-        ("body acceleration (m/s²)", p.body_acc_m_s2.rms, s.body_acc_m_s2.rms, r.body_acc_m_s2),
-        ("deflection (mm)", p.deflection_m.rms * 1e3, s.deflection_m.rms * 1e3, r.deflection_m),
-        ("dynamic tyre load (N)", p.tire_force_n.rms, s.tire_force_n.rms, r.tire_force_n),
+        (
+            "body displacement (mm)",
+            p.body_disp_m.rms * 1e3,
+            s.body_disp_m.rms * 1e3,
+            r.body_disp_m,
+        ),
+        (
+            "body acceleration (m/s²)",
+            p.body_acc_m_s2.rms,
+            s.body_acc_m_s2.rms,
+            r.body_acc_m_s2,
+        ),
+        (
+            "deflection (mm)",
+            p.deflection_m.rms * 1e3,
+            s.deflection_m.rms * 1e3,
+            r.deflection_m,
+        ),
+        (
+            "dynamic tyre load (N)",
+            p.tire_force_n.rms,
+            s.tire_force_n.rms,
+            r.tire_force_n,
+        ),
     ];
     for (label, pv, sv, red) in rows {
         let _ = writeln!(

@@ -28,8 +28,14 @@ impl Orifice {
         positive("damper.orifice.cylinder_diameter", self.cylinder_diameter)?;
         positive("damper.orifice.hole_diameter", self.hole_diameter)?;
         positive("damper.orifice.holes", self.holes)?;
-        positive("damper.orifice.discharge_coefficient", self.discharge_coefficient)?;
-        positive("damper.orifice.correction_coefficient", self.correction_coefficient)?;
+        positive(
+            "damper.orifice.discharge_coefficient",
+            self.discharge_coefficient,
+        )?;
+        positive(
+            "damper.orifice.correction_coefficient",
+            self.correction_coefficient,
+        )?;
         positive("damper.orifice.oil_density", self.oil_density)
     }
 
@@ -90,7 +96,11 @@ impl Damper {
         Ok(Damper {
             linear,
             quadratic: orifice.quadratic_coefficient(),
-            rod_coupling: if rod_coupling { orifice.rod_area() / orifice.cylinder_area() } else { 0.0 },
+            rod_coupling: if rod_coupling {
+                orifice.rod_area() / orifice.cylinder_area()
+            } else {
+                0.0
+            },
         })
     }
 
@@ -124,7 +134,11 @@ mod tests {
 
     #[test]
     fn force_opposes_motion_both_ways() {
-        let d = Damper { linear: 100.0, quadratic: 50.0, rod_coupling: 0.0 };
+        let d = Damper {
+            linear: 100.0,
+            quadratic: 50.0,
+            rod_coupling: 0.0,
+        };
         assert_eq!(d.force(0.2), 100.0 * 0.2 + 50.0 * 0.04);
         assert_eq!(d.force(-0.2), -d.force(0.2));
         assert_eq!(d.equivalent_damping(0.0), 100.0);

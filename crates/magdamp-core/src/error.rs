@@ -32,7 +32,7 @@ pub enum ModelError {
     },
     /// The magnet's negative stiffness beats the spring somewhere in the current range.
     #[error(
-        "magnet.static_gap = {gap_m} m is statically unstable: at coil current {current_a} A the \
+        "magnet.static_gap = {gap_m} m is statically unstable: at coil current {current_a:.4} A the \
          tangent stiffness is {stiffness_n_per_m:.1} N/m (spring {spring_n_per_m:.1} N/m minus the \
          magnet's {magnet_n_per_m:.1} N/m); widen the gap, weaken the magnet or stiffen the spring"
     )]
@@ -80,7 +80,11 @@ pub(crate) fn positive(key: &'static str, value: f64) -> Result<()> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(ModelError::OutOfRange { key, value, requirement: "must be positive" })
+        Err(ModelError::OutOfRange {
+            key,
+            value,
+            requirement: "must be positive",
+        })
     }
 }
 
@@ -89,7 +93,11 @@ pub(crate) fn non_negative(key: &'static str, value: f64) -> Result<()> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(ModelError::OutOfRange { key, value, requirement: "must be zero or positive" })
+        Err(ModelError::OutOfRange {
+            key,
+            value,
+            requirement: "must be zero or positive",
+        })
     }
 }
 
@@ -98,7 +106,11 @@ pub(crate) fn finite(key: &'static str, value: f64) -> Result<()> {
     if value.is_finite() {
         Ok(())
     } else {
-        Err(ModelError::OutOfRange { key, value, requirement: "must be finite" })
+        Err(ModelError::OutOfRange {
+            key,
+            value,
+            requirement: "must be finite",
+        })
     }
 }
 
@@ -115,6 +127,11 @@ pub(crate) fn whole_multiple(
     if n >= 1.0 && (ratio - n).abs() <= 1e-9 * n {
         Ok(n as usize)
     } else {
-        Err(ModelError::NotMultiple { key, value, base_key, base })
+        Err(ModelError::NotMultiple {
+            key,
+            value,
+            base_key,
+            base,
+        })
     }
 }

@@ -1,14 +1,27 @@
 //! Fixed-step classic Runge–Kutta (RK4), MODEL.md §9.
 
-/// One classic RK4 step of `ẏ = f(τ, y)` over `h`, with `τ ∈ [0, 1]` the fraction of the step at
-/// which `f` is evaluated (0, ½, ½, 1), so that inputs held or interpolated over the step can be
-/// looked up without knowing absolute time.
+/// The right-hand side `ẏ = f(τ, y)` of an ODE over one step, `τ ∈ [0, 1]` the fraction of the
+/// step at which it is evaluated (0, ½, ½, 1), so that inputs held or interpolated over the step
+/// can be looked up without knowing absolute time.
+pub trait Rates<const N: usize> {
+    /// `ẏ` at fraction `tau` of the step and state `y`.
+    fn rates(&self, tau: f64, y: &[f64; N]) -> [f64; N];
+}
+
+impl<const N: usize, F: Fn(f64, &[f64; N]) -> [f64; N]> Rates<N> for F {
+    #[inline(always)]
+    fn rates(&self, tau: f64, y: &[f64; N]) -> [f64; N] {
+        self(tau, y)
+    }
+}
+
+/// One classic RK4 step of `ẏ = f(τ, y)` over `h`.
 #[inline(always)]
-pub fn rk4_step<const N: usize>(y: &mut [f64; N], h: f64, f: impl Fn(f64, &[f64; N]) -> [f64; N]) {
-    let k1 = f(0.0, y);
-    let k2 = f(0.5, &axpy(y, 0.5 * h, &k1));
-    let k3 = f(0.5, &axpy(y, 0.5 * h, &k2));
-    let k4 = f(1.0, &axpy(y, h, &k3));
+pub fn rk4_step<const N: usize>(y: &mut [f64; N], h: f64, f: &impl Rates<N>) {
+    let k1 = f.rates(0.0, y);
+    let k2 = f.rates(0.5, &axpy(y, 0.5 * h, &k1));
+    let k3 = f.rates(0.5, &axpy(y, 0.5 * h, &k2));
+    let k4 = f.rates(1.0, &axpy(y, h, &k3));
     let sixth = h / 6.0;
     for j in 0..N {
         y[j] += sixth * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
@@ -45,7 +58,9 @@ mod tests {
         let mut y = [x0, v0];
         let mut worst: f64 = 0.0;
         for n in 1..=20_000 {
-            rk4_step(&mut y, h, |_, s| [s[1], -(c * s[1] + k * s[0]) / m]);
+            rk4_step(&mut y, h, &|_, s: &[f64; 2]| {
+                [s[1], -(c * s[1] + k * s[0]) / m]
+            });
             worst = worst.max((y[0] - exact(n as f64 * h)).abs());
         }
         // RK4's global error ~ (ω h)^4: (20 rad/s · 1e-4 s)^4 · x0 · t ≈ 1e-13 m.
@@ -59,7 +74,7 @@ mod tests {
             let n = (1.0 / h).round() as usize;
             let mut y = [1.0, 0.0];
             for _ in 0..n {
-                rk4_step(&mut y, h, |_, s| [s[1], -100.0 * s[0]]);
+                rk4_step(&mut y, h, &|_, s: &[f64; 2]| [s[1], -100.0 * s[0]]);
             }
             (y[0] - 10.0_f64.cos()).abs()
         };

@@ -49,4 +49,4 @@ pub use metrics::{Comparison, Summary};
 pub use quarter_car::{Plant, QuarterCar, State, StepInput, Vehicle};
 pub use road::{Iso8608Class, Iso8608Method, RoadSpec};
 pub use sensors::{Measurement, SensorConfig};
-pub use sim::{simulate, Observer, Row, Scenario, SimulationSettings, Simulation, TimeSeries};
+pub use sim::{simulate, Observer, Row, Scenario, Simulation, SimulationSettings, TimeSeries};

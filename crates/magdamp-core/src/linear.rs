@@ -28,7 +28,11 @@ impl StateSpace {
         let ms = qc.vehicle.sprung_mass;
         let mu = qc.vehicle.unsprung_mass;
         let kt = qc.vehicle.tire_stiffness;
-        let magnet = if qc.has_magnet() { qc.magnet.dforce_dz(qc.magnet.static_gap, 0.0) } else { 0.0 };
+        let magnet = if qc.has_magnet() {
+            qc.magnet.dforce_dz(qc.magnet.static_gap, 0.0)
+        } else {
+            0.0
+        };
         let k = qc.effective_spring() + magnet;
         let c = qc.damper.linear;
         #[rustfmt::skip]

@@ -150,7 +150,8 @@ impl MagnetCircuit {
     /// The paper's secant stiffness `k_e = k_s + F/(x_u − x_s)` (eq. 24), for comparison only:
     /// `F` is the change of the magnet force from the static point, `deflection = x_s − x_u`.
     pub fn secant_stiffness_paper(&self, spring: f64, deflection: f64, current: f64) -> f64 {
-        let f = self.force(self.static_gap + deflection, current) - self.force(self.static_gap, 0.0);
+        let f =
+            self.force(self.static_gap + deflection, current) - self.force(self.static_gap, 0.0);
         spring + f / (-deflection)
     }
 
@@ -158,7 +159,11 @@ impl MagnetCircuit {
     pub(crate) fn coefficients(&self) -> MagnetCoefficients {
         let none = self.model == MagnetModel::None;
         MagnetCoefficients {
-            half_mu0_s: if none { 0.0 } else { 0.5 * MU0 * self.core_area },
+            half_mu0_s: if none {
+                0.0
+            } else {
+                0.5 * MU0 * self.core_area
+            },
             turns: self.turns,
             pm_mmf: self.pm_mmf(),
             gap_offset: self.gap_offset(),

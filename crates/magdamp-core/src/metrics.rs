@@ -90,7 +90,12 @@ struct Accumulator {
 
 impl Default for Accumulator {
     fn default() -> Self {
-        Accumulator { sum_sq: 0.0, max: f64::NEG_INFINITY, min: f64::INFINITY, count: 0 }
+        Accumulator {
+            sum_sq: 0.0,
+            max: f64::NEG_INFINITY,
+            min: f64::INFINITY,
+            count: 0,
+        }
     }
 }
 
@@ -112,11 +117,20 @@ impl Accumulator {
     }
 
     fn stats(&self) -> Stats {
-        Stats { rms: self.rms(), peak: self.max, trough: self.min, peak_to_valley: self.max - self.min }
+        Stats {
+            rms: self.rms(),
+            peak: self.max,
+            trough: self.min,
+            peak_to_valley: self.max - self.min,
+        }
     }
 
     fn window(&self) -> WindowStats {
-        WindowStats { rms: self.rms(), peak: self.max, trough: self.min }
+        WindowStats {
+            rms: self.rms(),
+            peak: self.max,
+            trough: self.min,
+        }
     }
 }
 
@@ -195,7 +209,10 @@ impl MetricsAccumulator {
                 tire_force_n: self.whole[3].stats(),
             },
             windows,
-            power_w: Power { mean_electrical: self.power / n, mean_coil_loss: self.loss / n },
+            power_w: Power {
+                mean_electrical: self.power / n,
+                mean_coil_loss: self.loss / n,
+            },
         }
     }
 }
@@ -318,7 +335,11 @@ impl Comparison {
                 body_acc_m_s2: window_reduction(&p.body_acc_m_s2, &c.body_acc_m_s2),
             })
             .collect();
-        Comparison { passive, controlled, reduction_percent: Reduction { whole, windows } }
+        Comparison {
+            passive,
+            controlled,
+            reduction_percent: Reduction { whole, windows },
+        }
     }
 }
 
@@ -339,7 +360,11 @@ mod tests {
         // 4 s at 1 s rows: rows t = 0,1,2,3,4; windows of 2 s: [0,2) holds 0,1; [2,4] holds 2,3,4.
         let mut m = MetricsAccumulator::new(4.0, 1.0, 2, 1.0);
         for k in 0..5 {
-            let row = Row { t_s: k as f64, body_disp_m: k as f64, ..Default::default() };
+            let row = Row {
+                t_s: k as f64,
+                body_disp_m: k as f64,
+                ..Default::default()
+            };
             m.add(&row);
         }
         let s = m.summary("t", 0);

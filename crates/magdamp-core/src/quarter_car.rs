@@ -4,7 +4,7 @@
 use crate::damper::Damper;
 use crate::driver::{Coil, DriveMode, Driver};
 use crate::error::{positive, ModelError, Result};
-use crate::integrator::rk4_step;
+use crate::integrator::{rk4_step, Rates};
 use crate::magnet::{MagnetCircuit, MagnetCoefficients, MagnetModel};
 
 /// Standard gravity, m/s² (MODEL.md §13).
@@ -91,7 +91,11 @@ impl QuarterCar {
     pub fn plant(&self) -> Plant {
         let magnet = self.magnet.coefficients();
         let has_magnet = self.has_magnet();
-        let static_force = if has_magnet { magnet.force(self.magnet.static_gap, 0.0) } else { 0.0 };
+        let static_force = if has_magnet {
+            magnet.force(self.magnet.static_gap, 0.0)
+        } else {
+            0.0
+        };
         Plant {
             mode: self.driver.mode,
             has_magnet,
@@ -107,7 +111,10 @@ impl QuarterCar {
             },
             static_gap: self.magnet.static_gap,
             stop_gap: self.magnet.stop_gap,
-            stop_stiffness: self.magnet.stop_stiffness.unwrap_or(100.0 * self.spring_stiffness),
+            stop_stiffness: self
+                .magnet
+                .stop_stiffness
+                .unwrap_or(100.0 * self.spring_stiffness),
             magnet,
             static_force,
             resistance: self.coil.resistance,
@@ -137,17 +144,46 @@ pub struct State {
 
 impl State {
     fn to_array(self) -> [f64; 5] {
-        [self.body_disp, self.wheel_disp, self.body_vel, self.wheel_vel, self.current]
+        [
+            self.body_disp,
+            self.wheel_disp,
+            self.body_vel,
+            self.wheel_vel,
+            self.current,
+        ]
     }
 
     fn from_array(y: [f64; 5]) -> State {
-        State { body_disp: y[0], wheel_disp: y[1], body_vel: y[2], wheel_vel: y[3], current: y[4] }
+        State {
+            body_disp: y[0],
+            wheel_disp: y[1],
+            body_vel: y[2],
+            wheel_vel: y[3],
+            current: y[4],
+        }
     }
 
     /// The name of the first non-finite variable, if any.
+    #[inline]
     pub fn non_finite(&self) -> Option<&'static str> {
-        let names = ["body_disp_m", "wheel_disp_m", "body_vel_m_s", "wheel_vel_m_s", "coil_current_a"];
-        self.to_array().iter().zip(names).find(|(v, _)| !v.is_finite()).map(|(_, n)| n)
+        // Fast path: a sum of finite values is finite (unless it overflows, which is divergence too).
+        if (self.body_disp + self.wheel_disp + self.body_vel + self.wheel_vel + self.current)
+            .is_finite()
+        {
+            return None;
+        }
+        let names = [
+            "body_disp_m",
+            "wheel_disp_m",
+            "body_vel_m_s",
+            "wheel_vel_m_s",
+            "coil_current_a",
+        ];
+        self.to_array()
+            .iter()
+            .zip(names)
+            .find(|(v, _)| !v.is_finite())
+            .map(|(_, n)| n)
     }
 }
 
@@ -221,13 +257,15 @@ impl Plant {
     }
 
     /// All forces and rates at state `y` = [x_s, x_u, ẋ_s, ẋ_u, i], road `road`, command `command`.
+    /// `mode` is passed in (rather than read from `self`) so that the stepper, which matches on
+    /// the mode once per step, gets a copy of this function with the other modes folded away.
     #[inline(always)]
-    fn evaluate_array(&self, y: &[f64; 5], road: f64, command: f64) -> Evaluation {
+    fn evaluate_array(&self, mode: DriveMode, y: &[f64; 5], road: f64, command: f64) -> Evaluation {
         let deflection = y[0] - y[1];
         let rel_vel = y[2] - y[3];
         let gap = self.static_gap + deflection;
 
-        let (coil_voltage, coil_current, current_rate) = match self.mode {
+        let (coil_voltage, coil_current, current_rate) = match mode {
             DriveMode::Current => {
                 let i = command.clamp(-self.current_limit, self.current_limit);
                 (self.resistance * i, i, 0.0)
@@ -245,7 +283,7 @@ impl Plant {
             DriveMode::Force => (0.0, 0.0, 0.0),
         };
 
-        let (magnet_force, actuator_force) = match self.mode {
+        let (magnet_force, actuator_force) = match mode {
             DriveMode::Force => (0.0, command.clamp(-self.max_force, self.max_force)),
             _ if self.has_magnet => {
                 let f = self.magnet.force(gap, coil_current);
@@ -254,8 +292,11 @@ impl Plant {
             _ => (0.0, 0.0),
         };
 
-        let stop_force =
-            if gap < self.stop_gap { self.stop_stiffness * (self.stop_gap - gap) } else { 0.0 };
+        let stop_force = if gap < self.stop_gap {
+            self.stop_stiffness * (self.stop_gap - gap)
+        } else {
+            0.0
+        };
         let damper_force = self.damper.force(rel_vel);
         let tire_force = (self.tire_stiffness * (road - y[1])).max(-self.tire_tension_limit);
         let suspension = -self.spring * deflection - damper_force + actuator_force + stop_force;
@@ -277,19 +318,49 @@ impl Plant {
 
     /// All forces and rates at `state` with road displacement `road` and command `command`.
     pub fn evaluate(&self, state: &State, road: f64, command: f64) -> Evaluation {
-        self.evaluate_array(&state.to_array(), road, command)
+        self.evaluate_array(self.mode, &state.to_array(), road, command)
     }
 
     /// Advances `state` by one RK4 step of `h` seconds (MODEL.md §9): the road is linearly
     /// interpolated between `input.road_start` and `input.road_end`, the command held.
     #[inline]
     pub fn step(&self, state: &mut State, input: &StepInput, h: f64) {
+        match self.mode {
+            DriveMode::Current => self.step_in(DriveMode::Current, state, input, h),
+            DriveMode::Voltage => self.step_in(DriveMode::Voltage, state, input, h),
+            DriveMode::Force => self.step_in(DriveMode::Force, state, input, h),
+        }
+    }
+
+    #[inline(always)]
+    fn step_in(&self, mode: DriveMode, state: &mut State, input: &StepInput, h: f64) {
         let mut y = state.to_array();
-        let road_delta = input.road_end - input.road_start;
-        rk4_step(&mut y, h, |tau, y| {
-            let e = self.evaluate_array(y, input.road_start + tau * road_delta, input.command);
-            [y[2], y[3], e.body_acc, e.wheel_acc, e.current_rate]
-        });
+        let rates = StepRates {
+            plant: self,
+            mode,
+            road_start: input.road_start,
+            road_delta: input.road_end - input.road_start,
+            command: input.command,
+        };
+        rk4_step(&mut y, h, &rates);
         *state = State::from_array(y);
+    }
+}
+
+/// The quarter car's equations of motion over one step, for the integrator.
+struct StepRates<'a> {
+    plant: &'a Plant,
+    mode: DriveMode,
+    road_start: f64,
+    road_delta: f64,
+    command: f64,
+}
+
+impl Rates<5> for StepRates<'_> {
+    #[inline(always)]
+    fn rates(&self, tau: f64, y: &[f64; 5]) -> [f64; 5] {
+        let road = self.road_start + tau * self.road_delta;
+        let e = self.plant.evaluate_array(self.mode, y, road, self.command);
+        [y[2], y[3], e.body_acc, e.wheel_acc, e.current_rate]
     }
 }

@@ -43,7 +43,10 @@ impl SensorConfig {
     pub fn validate(&self) -> Result<()> {
         non_negative("sensors.quantization", self.quantization)?;
         non_negative("sensors.noise", self.noise)?;
-        non_negative("sensors.acceleration_quantization", self.acceleration_quantization)?;
+        non_negative(
+            "sensors.acceleration_quantization",
+            self.acceleration_quantization,
+        )?;
         non_negative("sensors.acceleration_noise", self.acceleration_noise)?;
         non_negative("sensors.velocity_filter", self.velocity_filter)
     }
@@ -102,7 +105,13 @@ impl Sensors {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(1);
         let delay = VecDeque::with_capacity(config.latency_ticks + 1);
-        Sensors { config, period, rng, delay, previous: None }
+        Sensors {
+            config,
+            period,
+            rng,
+            delay,
+            previous: None,
+        }
     }
 
     fn read(&mut self, value: f64, noise: f64, quantum: f64) -> f64 {
@@ -121,7 +130,10 @@ impl Sensors {
     /// Samples the true quantities at one control tick.
     pub fn measure(&mut self, truth: &Truth) -> Measurement {
         let (n, q) = (self.config.noise, self.config.quantization);
-        let (na, qa) = (self.config.acceleration_noise, self.config.acceleration_quantization);
+        let (na, qa) = (
+            self.config.acceleration_noise,
+            self.config.acceleration_quantization,
+        );
         let sample = [
             self.read(truth.body_disp, n, q),
             self.read(truth.wheel_disp, n, q),
@@ -130,11 +142,11 @@ impl Sensors {
         ];
         if self.delay.is_empty() {
             // During the first `latency` ticks the controller sees the first sample.
-            self.delay.extend(std::iter::repeat(sample).take(self.config.latency_ticks));
+            self.delay
+                .extend(std::iter::repeat(sample).take(self.config.latency_ticks));
         }
         self.delay.push_back(sample);
-        let [body_disp, wheel_disp, road, body_acc] =
-            self.delay.pop_front().unwrap_or(sample);
+        let [body_disp, wheel_disp, road, body_acc] = self.delay.pop_front().unwrap_or(sample);
         let deflection = body_disp - wheel_disp;
 
         let (body_vel, deflection_rate) = match self.previous {
@@ -168,12 +180,21 @@ mod tests {
     use super::*;
 
     fn truth(t: f64, x: f64) -> Truth {
-        Truth { time: t, body_disp: x, wheel_disp: 0.25 * x, road: 0.0, body_acc: 0.0 }
+        Truth {
+            time: t,
+            body_disp: x,
+            wheel_disp: 0.25 * x,
+            road: 0.0,
+            body_acc: 0.0,
+        }
     }
 
     #[test]
     fn quantisation_rounds_half_away_from_zero() {
-        let cfg = SensorConfig { quantization: 1e-5, ..Default::default() };
+        let cfg = SensorConfig {
+            quantization: 1e-5,
+            ..Default::default()
+        };
         let mut s = Sensors::new(cfg, 1e-3, 1);
         assert!((s.measure(&truth(0.0, 1.5e-5)).body_disp - 2e-5).abs() < 1e-18);
         assert!((s.measure(&truth(0.0, -1.5e-5)).body_disp + 2e-5).abs() < 1e-18);
@@ -182,7 +203,10 @@ mod tests {
 
     #[test]
     fn deflection_is_difference_of_quantised_readings() {
-        let cfg = SensorConfig { quantization: 1e-3, ..Default::default() };
+        let cfg = SensorConfig {
+            quantization: 1e-3,
+            ..Default::default()
+        };
         let mut s = Sensors::new(cfg, 1e-3, 1);
         let m = s.measure(&truth(0.0, 0.0026)); // body 0.0026 -> 0.003, wheel 0.00065 -> 0.001
         assert!((m.deflection - 0.002).abs() < 1e-15);
@@ -190,7 +214,10 @@ mod tests {
 
     #[test]
     fn latency_holds_first_sample_then_delays() {
-        let cfg = SensorConfig { latency_ticks: 2, ..Default::default() };
+        let cfg = SensorConfig {
+            latency_ticks: 2,
+            ..Default::default()
+        };
         let mut s = Sensors::new(cfg, 1e-3, 1);
         let seen: Vec<f64> = [1.0, 2.0, 3.0, 4.0, 5.0]
             .iter()
@@ -204,20 +231,29 @@ mod tests {
         let mut s = Sensors::new(SensorConfig::default(), 1e-3, 1);
         let mut v = 0.0;
         for k in 0..200 {
-            v = s.measure(&truth(k as f64 * 1e-3, 0.5 * k as f64 * 1e-3)).body_vel;
+            v = s
+                .measure(&truth(k as f64 * 1e-3, 0.5 * k as f64 * 1e-3))
+                .body_vel;
         }
         assert!((v - 0.5).abs() < 1e-9, "v = {v}");
     }
 
     #[test]
     fn noise_is_seeded() {
-        let cfg = SensorConfig { noise: 1e-4, ..Default::default() };
+        let cfg = SensorConfig {
+            noise: 1e-4,
+            ..Default::default()
+        };
         let a: Vec<f64> = {
             let mut s = Sensors::new(cfg.clone(), 1e-3, 7);
-            (0..10).map(|_| s.measure(&truth(0.0, 0.0)).body_disp).collect()
+            (0..10)
+                .map(|_| s.measure(&truth(0.0, 0.0)).body_disp)
+                .collect()
         };
         let mut s = Sensors::new(cfg, 1e-3, 7);
-        let b: Vec<f64> = (0..10).map(|_| s.measure(&truth(0.0, 0.0)).body_disp).collect();
+        let b: Vec<f64> = (0..10)
+            .map(|_| s.measure(&truth(0.0, 0.0)).body_disp)
+            .collect();
         assert_eq!(a, b);
         assert!(a.iter().any(|v| *v != 0.0));
     }

@@ -26,7 +26,13 @@ pub struct SimulationSettings {
 
 impl Default for SimulationSettings {
     fn default() -> Self {
-        SimulationSettings { duration: 10.0, step: 1e-4, output_step: 1e-3, window: 2.0, seed: 1 }
+        SimulationSettings {
+            duration: 10.0,
+            step: 1e-4,
+            output_step: 1e-3,
+            window: 2.0,
+            seed: 1,
+        }
     }
 }
 
@@ -61,18 +67,40 @@ impl Scenario {
 
     /// The same scenario with the coil off.
     pub fn passive(&self) -> Scenario {
-        Scenario { controller: ControllerSpec::Passive, ..self.clone() }
+        Scenario {
+            controller: ControllerSpec::Passive,
+            ..self.clone()
+        }
     }
 
     /// Steps per control period, per output row, total steps, rows per window.
     fn timing(&self) -> Result<Timing> {
         let s = &self.simulation;
         positive("simulation.step", s.step)?;
-        let per_output = whole_multiple("simulation.output_step", s.output_step, "simulation.step", s.step)?;
-        let per_control = whole_multiple("controller.period", self.control_period, "simulation.step", s.step)?;
-        let rows = whole_multiple("simulation.duration", s.duration, "simulation.output_step", s.output_step)?;
-        let rows_per_window =
-            whole_multiple("simulation.window", s.window, "simulation.output_step", s.output_step)?;
+        let per_output = whole_multiple(
+            "simulation.output_step",
+            s.output_step,
+            "simulation.step",
+            s.step,
+        )?;
+        let per_control = whole_multiple(
+            "controller.period",
+            self.control_period,
+            "simulation.step",
+            s.step,
+        )?;
+        let rows = whole_multiple(
+            "simulation.duration",
+            s.duration,
+            "simulation.output_step",
+            s.output_step,
+        )?;
+        let rows_per_window = whole_multiple(
+            "simulation.window",
+            s.window,
+            "simulation.output_step",
+            s.output_step,
+        )?;
         Ok(Timing {
             per_control,
             per_output,
@@ -190,6 +218,9 @@ pub struct Simulation {
     timing: Timing,
     h: f64,
     k: usize,
+    /// Steps until the next control tick and the next recorded row.
+    to_control: usize,
+    to_output: usize,
     command: f64,
     road_now: f64,
     name: String,
@@ -212,10 +243,17 @@ impl Simulation {
             road,
             sensors: Sensors::new(scenario.sensors.clone(), scenario.control_period, s.seed),
             controller: scenario.controller.build(scenario.control_period, range)?,
-            metrics: MetricsAccumulator::new(s.duration, s.output_step, timing.rows_per_window, qc.coil.resistance),
+            metrics: MetricsAccumulator::new(
+                s.duration,
+                s.output_step,
+                timing.rows_per_window,
+                qc.coil.resistance,
+            ),
             timing,
             h: s.step,
             k: 0,
+            to_control: 0,
+            to_output: 0,
             command: 0.0,
             name: scenario.name.clone(),
             seed: s.seed,
@@ -239,7 +277,9 @@ impl Simulation {
 
     /// The row at the current time with the command now held.
     fn row(&self) -> Row {
-        let e = self.plant.evaluate(&self.state, self.road_now, self.command);
+        let e = self
+            .plant
+            .evaluate(&self.state, self.road_now, self.command);
         let s = &self.state;
         Row {
             t_s: self.time(),
@@ -255,7 +295,7 @@ impl Simulation {
             coil_voltage_v: e.coil_voltage,
             coil_current_a: e.coil_current,
             magnet_force_n: e.magnet_force,
-            actuator_force_n: e.actuator_force,
+            actuator_force_n: e.actuator_force + 0.0, // no "-0" in the CSV
             damper_force_n: e.damper_force,
             tire_force_n: e.tire_force,
         }
@@ -263,7 +303,9 @@ impl Simulation {
 
     /// What the sensors see now.
     fn truth(&self) -> Truth {
-        let e = self.plant.evaluate(&self.state, self.road_now, self.command);
+        let e = self
+            .plant
+            .evaluate(&self.state, self.road_now, self.command);
         Truth {
             time: self.time(),
             body_disp: self.state.body_disp,
@@ -276,27 +318,42 @@ impl Simulation {
     /// Runs the control tick and the recording due at the current time, then one RK4 step —
     /// or, at the end, only the final recording. Returns the row if one was recorded.
     pub fn advance(&mut self) -> Result<Option<Row>> {
-        let k = self.k;
-        let last = k >= self.timing.steps;
-        if !last && k % self.timing.per_control == 0 {
+        let last = self.k >= self.timing.steps;
+        if !last && self.to_control == 0 {
+            self.to_control = self.timing.per_control;
             let m: Measurement = self.sensors.measure(&self.truth());
             self.command = self.controller.update(&m);
             if !self.command.is_finite() {
-                return Err(ModelError::NonFinite { time_s: self.time(), variable: "controller command" });
+                return Err(ModelError::NonFinite {
+                    time_s: self.time(),
+                    variable: "controller command",
+                });
             }
         }
-        let row = (k % self.timing.per_output == 0).then(|| self.row());
+        let row = (self.to_output == 0).then(|| {
+            self.to_output = self.timing.per_output;
+            self.row()
+        });
         if let Some(r) = &row {
             self.metrics.add(r);
         }
+        self.to_control = self.to_control.wrapping_sub(1);
+        self.to_output = self.to_output.wrapping_sub(1);
         if !last {
             let road_next = self.road.next_sample();
-            let input = StepInput { road_start: self.road_now, road_end: road_next, command: self.command };
+            let input = StepInput {
+                road_start: self.road_now,
+                road_end: road_next,
+                command: self.command,
+            };
             self.plant.step(&mut self.state, &input, self.h);
             self.road_now = road_next;
             self.k += 1;
             if let Some(variable) = self.state.non_finite() {
-                return Err(ModelError::NonFinite { time_s: self.time(), variable });
+                return Err(ModelError::NonFinite {
+                    time_s: self.time(),
+                    variable,
+                });
             }
         } else {
             self.k += 1;

@@ -8,7 +8,12 @@ use magdamp_core::*;
 fn noisy_pid_scenario(seed: u64) -> Scenario {
     let mut s = common::sine_scenario(common::paper_car(), 0.0, 1.0, 2.0);
     s.simulation.seed = seed;
-    s.sensors = SensorConfig { quantization: 1e-5, noise: 2e-5, latency_ticks: 2, ..Default::default() };
+    s.sensors = SensorConfig {
+        quantization: 1e-5,
+        noise: 2e-5,
+        latency_ticks: 2,
+        ..Default::default()
+    };
     s.controller = ControllerSpec::Pid(PidConfig {
         measure: PidMeasure::BodyDisplacement,
         setpoint: 0.0,
@@ -33,7 +38,11 @@ fn noisy_pid_scenario(seed: u64) -> Scenario {
 fn bits(s: &Scenario) -> Vec<[u64; 16]> {
     let mut series = TimeSeries::default();
     simulate(s, &mut series).unwrap();
-    series.rows.iter().map(|r| r.values().map(f64::to_bits)).collect()
+    series
+        .rows
+        .iter()
+        .map(|r| r.values().map(f64::to_bits))
+        .collect()
 }
 
 #[test]

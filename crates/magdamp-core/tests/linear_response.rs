@@ -34,10 +34,26 @@ fn check(car: QuarterCar, amplitude: f64) {
         let t: Vec<f64> = series.rows.iter().map(|r| r.t_s).collect();
         let h = ss.frequency_response(f).unwrap();
         let outputs: [(&str, Vec<f64>); 4] = [
-            ("body_acc", series.rows.iter().map(|r| r.body_acc_m_s2).collect()),
-            ("deflection", series.rows.iter().map(|r| r.deflection_m).collect()),
-            ("deflection_rate", series.rows.iter().map(|r| r.body_vel_m_s - r.wheel_vel_m_s).collect()),
-            ("tire_force", series.rows.iter().map(|r| r.tire_force_n).collect()),
+            (
+                "body_acc",
+                series.rows.iter().map(|r| r.body_acc_m_s2).collect(),
+            ),
+            (
+                "deflection",
+                series.rows.iter().map(|r| r.deflection_m).collect(),
+            ),
+            (
+                "deflection_rate",
+                series
+                    .rows
+                    .iter()
+                    .map(|r| r.body_vel_m_s - r.wheel_vel_m_s)
+                    .collect(),
+            ),
+            (
+                "tire_force",
+                series.rows.iter().map(|r| r.tire_force_n).collect(),
+            ),
         ];
         for (row, (name, y)) in outputs.iter().enumerate() {
             let measured = phasor(&t, y, f, (5.0 * f) as usize);

@@ -49,7 +49,10 @@ fn check(class: Iso8608Class, speed: f64, seed: u64) {
     assert!(bands.len() >= 8, "only {} octaves judged", bands.len());
     eprintln!("class {class:?} {speed} m/s: {bands:.2?}");
     for (f, db) in &bands {
-        assert!(db.abs() <= 1.5, "class {class:?}, {speed} m/s, octave from {f:.3} Hz: {db:+.2} dB");
+        assert!(
+            db.abs() <= 1.5,
+            "class {class:?}, {speed} m/s, octave from {f:.3} Hz: {db:+.2} dB"
+        );
     }
 }
 

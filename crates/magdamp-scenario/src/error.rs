@@ -71,12 +71,12 @@ pub enum ScenarioError {
         expected: String,
     },
     /// A quantity that does not parse.
-    #[error("{key}: {source}")]
+    #[error("{key}: {reason}")]
     BadQuantity {
         /// `section.key`.
         key: String,
         /// The parser's error.
-        source: UnitError,
+        reason: UnitError,
     },
     /// A value outside what the key allows.
     #[error("{key}: {reason}")]

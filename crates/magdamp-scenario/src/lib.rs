@@ -44,7 +44,8 @@ pub struct Preset {
 pub const PRESETS: [Preset; 2] = [
     Preset {
         name: "paper",
-        description: "the paper's simulation study (Table 3): 400 kg quarter car, PID in current mode",
+        description:
+            "the paper's simulation study (Table 3): 400 kg quarter car, PID in current mode",
         toml: include_str!("presets/paper.toml"),
     },
     Preset {
@@ -60,12 +61,18 @@ pub fn preset(name: &str) -> Option<&'static Preset> {
 }
 
 fn preset_names() -> String {
-    PRESETS.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+    PRESETS
+        .iter()
+        .map(|p| p.name)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn parse_table(text: &str, origin: &str) -> Result<Table> {
-    text.parse::<Table>()
-        .map_err(|e| ScenarioError::Toml { origin: origin.to_string(), message: e.to_string().trim().to_string() })
+    text.parse::<Table>().map_err(|e| ScenarioError::Toml {
+        origin: origin.to_string(),
+        message: e.to_string().trim().to_string(),
+    })
 }
 
 /// Overlays `top` on `base`. A section whose `kind` changes is replaced whole (its old keys
@@ -125,14 +132,19 @@ pub fn from_toml_str(text: &str, origin: &str, base_dir: &Path) -> Result<Scenar
 pub fn load(path_or_preset: &str) -> Result<Scenario> {
     let path = Path::new(path_or_preset);
     if path.is_file() {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ScenarioError::Io { path: path.to_path_buf(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
         let base = path.parent().unwrap_or(Path::new("."));
         return from_toml_str(&text, path_or_preset, base);
     }
     match preset(path_or_preset) {
         Some(p) => from_toml_str(p.toml, p.name, Path::new(".")),
-        None => Err(ScenarioError::NotFound { name: path_or_preset.to_string(), available: preset_names() }),
+        None => Err(ScenarioError::NotFound {
+            name: path_or_preset.to_string(),
+            available: preset_names(),
+        }),
     }
 }
 

@@ -10,36 +10,61 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 fn io_error(path: &Path, e: impl std::fmt::Display) -> ScenarioError {
-    ScenarioError::Io { path: path.to_path_buf(), message: e.to_string() }
+    ScenarioError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
 }
 
 /// Reads a recorded road: columns `time_column` (s) and `value_column` (m) of a CSV with a header.
-pub fn read_record(path: &Path, time_column: &str, value_column: &str) -> Result<(Vec<f64>, Vec<f64>)> {
-    let bad = |reason: String| ScenarioError::BadValue { key: "road.path".into(), reason };
+pub fn read_record(
+    path: &Path,
+    time_column: &str,
+    value_column: &str,
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let bad = |reason: String| ScenarioError::BadValue {
+        key: "road.path".into(),
+        reason,
+    };
     let mut reader = csv::Reader::from_path(path)
         .map_err(|e| bad(format!("cannot read {}: {}", path.display(), e)))?;
-    let headers = reader.headers().map_err(|e| bad(format!("{}: {}", path.display(), e)))?.clone();
+    let headers = reader
+        .headers()
+        .map_err(|e| bad(format!("{}: {}", path.display(), e)))?
+        .clone();
     let column = |name: &str, key: &str| {
-        headers.iter().position(|h| h.trim() == name).ok_or_else(|| ScenarioError::BadValue {
-            key: format!("road.{key}"),
-            reason: format!(
-                "{} has no column \"{}\" (columns: {})",
-                path.display(),
-                name,
-                headers.iter().collect::<Vec<_>>().join(", ")
-            ),
-        })
+        headers
+            .iter()
+            .position(|h| h.trim() == name)
+            .ok_or_else(|| ScenarioError::BadValue {
+                key: format!("road.{key}"),
+                reason: format!(
+                    "{} has no column \"{}\" (columns: {})",
+                    path.display(),
+                    name,
+                    headers.iter().collect::<Vec<_>>().join(", ")
+                ),
+            })
     };
-    let (ti, xi) = (column(time_column, "time_column")?, column(value_column, "displacement_column")?);
+    let (ti, xi) = (
+        column(time_column, "time_column")?,
+        column(value_column, "displacement_column")?,
+    );
     let (mut times, mut values) = (Vec::new(), Vec::new());
     for (n, record) in reader.records().enumerate() {
         let line = n + 2;
         let record = record.map_err(|e| bad(format!("{} line {line}: {e}", path.display())))?;
         let field = |i: usize, name: &str| -> Result<f64> {
             let text = record.get(i).unwrap_or("").trim();
-            text.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
-                bad(format!("{} line {line}, column \"{name}\": \"{text}\" is not a finite number", path.display()))
-            })
+            text.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    bad(format!(
+                        "{} line {line}, column \"{name}\": \"{text}\" is not a finite number",
+                        path.display()
+                    ))
+                })
         };
         times.push(field(ti, time_column)?);
         values.push(field(xi, value_column)?);
@@ -65,7 +90,10 @@ pub fn clear(paths: &[PathBuf]) -> Result<()> {
 }
 
 /// Writes `bytes` to `path` through a temporary file renamed into place.
-fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<()> {
+fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<()> {
     if let Some(dir) = path.parent() {
         fs::create_dir_all(dir).map_err(|e| io_error(dir, e))?;
     }

@@ -16,8 +16,17 @@ use std::sync::Arc;
 use toml::Table;
 
 /// The top-level sections a scenario may have.
-const SECTIONS: [&str; 9] =
-    ["simulation", "vehicle", "spring", "damper", "magnet", "coil", "driver", "sensors", "controller"];
+const SECTIONS: [&str; 9] = [
+    "simulation",
+    "vehicle",
+    "spring",
+    "damper",
+    "magnet",
+    "coil",
+    "driver",
+    "sensors",
+    "controller",
+];
 
 /// Builds a scenario from a fully merged table. Relative road-file paths are taken from
 /// `base_dir`.
@@ -44,7 +53,14 @@ pub(crate) fn scenario(table: &Table, base_dir: &Path) -> Result<Scenario> {
     let scenario = Scenario {
         name,
         simulation,
-        quarter_car: QuarterCar { vehicle, spring_stiffness, damper, magnet, coil, driver },
+        quarter_car: QuarterCar {
+            vehicle,
+            spring_stiffness,
+            damper,
+            magnet,
+            coil,
+            driver,
+        },
         sensors,
         controller,
         control_period,
@@ -95,7 +111,9 @@ fn damper(s: &Section) -> Result<Damper> {
             cylinder_diameter: o.required("cylinder_diameter", D::LENGTH)?,
             hole_diameter: o.required("hole_diameter", D::LENGTH)?,
             holes: o.number("holes")?.ok_or_else(|| o.missing("holes", ""))?,
-            discharge_coefficient: o.number("discharge_coefficient")?.ok_or_else(|| o.missing("discharge_coefficient", ""))?,
+            discharge_coefficient: o
+                .number("discharge_coefficient")?
+                .ok_or_else(|| o.missing("discharge_coefficient", ""))?,
             correction_coefficient: o.number("correction_coefficient")?.unwrap_or(1.0),
             oil_density: o.required("oil_density", D::DENSITY)?,
         };
@@ -108,7 +126,11 @@ fn damper(s: &Section) -> Result<Damper> {
                 reason: "needs [damper.orifice] for the rod and cylinder areas".into(),
             });
         }
-        Damper { linear, quadratic: quadratic.unwrap_or(0.0), rod_coupling: 0.0 }
+        Damper {
+            linear,
+            quadratic: quadratic.unwrap_or(0.0),
+            rod_coupling: 0.0,
+        }
     };
     s.finish("")?;
     Ok(damper)
@@ -124,14 +146,20 @@ fn magnet(s: &Section) -> Result<MagnetCircuit> {
                 ("none", MagnetModel::None),
             ],
         )?
-        .unwrap_or(if s.is_empty() { MagnetModel::None } else { MagnetModel::Hybrid });
+        .unwrap_or(if s.is_empty() {
+            MagnetModel::None
+        } else {
+            MagnetModel::Hybrid
+        });
     let active = model != MagnetModel::None;
     let hybrid = model == MagnetModel::Hybrid;
     // Keys a model needs are required; keys it ignores may still be given (and are ignored).
     let need = |key: &str, dim: D, needed: bool| -> Result<f64> {
         match s.quantity(key, dim)? {
             Some(v) => Ok(v),
-            None if needed => Err(s.missing(key, &format!(" (magnet.model = \"{}\")", model_name(model)))),
+            None if needed => {
+                Err(s.missing(key, &format!(" (magnet.model = \"{}\")", model_name(model))))
+            }
             None => Ok(0.0),
         }
     };
@@ -175,7 +203,11 @@ fn driver(s: &Section) -> Result<Driver> {
     let mode = s
         .choice(
             "mode",
-            &[("voltage", DriveMode::Voltage), ("current", DriveMode::Current), ("force", DriveMode::Force)],
+            &[
+                ("voltage", DriveMode::Voltage),
+                ("current", DriveMode::Current),
+                ("force", DriveMode::Force),
+            ],
         )?
         .ok_or_else(|| s.missing("mode", " (\"voltage\", \"current\" or \"force\")"))?;
     let d = Driver {
@@ -184,7 +216,9 @@ fn driver(s: &Section) -> Result<Driver> {
         max_current: s.required("max_current", D::CURRENT)?,
         max_force: match s.quantity("max_force", D::FORCE)? {
             Some(f) => f,
-            None if mode == DriveMode::Force => return Err(s.missing("max_force", " (driver.mode = \"force\")")),
+            None if mode == DriveMode::Force => {
+                return Err(s.missing("max_force", " (driver.mode = \"force\")"))
+            }
             None => 0.0,
         },
     };
@@ -239,13 +273,18 @@ fn controller(s: &Section, mode: DriveMode, step: f64) -> Result<(ControllerSpec
     let spec = match kind {
         "passive" => ControllerSpec::Passive,
         "constant" => ControllerSpec::Constant {
-            value: s.quantity("value", out)?.ok_or_else(|| s.missing("value", &format!(" (in {})", mode.unit())))?,
+            value: s
+                .quantity("value", out)?
+                .ok_or_else(|| s.missing("value", &format!(" (in {})", mode.unit())))?,
         },
         "pid" => ControllerSpec::Pid(PidConfig {
             measure: s
                 .choice(
                     "measure",
-                    &[("body_displacement", PidMeasure::BodyDisplacement), ("deflection", PidMeasure::Deflection)],
+                    &[
+                        ("body_displacement", PidMeasure::BodyDisplacement),
+                        ("deflection", PidMeasure::Deflection),
+                    ],
                 )?
                 .unwrap_or(PidMeasure::BodyDisplacement),
             setpoint: s.or("setpoint", D::LENGTH, 0.0)?,
@@ -346,6 +385,8 @@ fn road(s: &Section, base_dir: &Path) -> Result<RoadSpec> {
             })
         }
     };
-    s.finish(&format!("keys that do not belong to road.kind = \"{kind}\" are errors"))?;
+    s.finish(&format!(
+        "keys that do not belong to road.kind = \"{kind}\" are errors"
+    ))?;
     Ok(spec)
 }

@@ -30,7 +30,11 @@ fn type_name(v: &Value) -> &'static str {
 
 impl<'a> Section<'a> {
     pub(crate) fn new(name: &str, table: &'a Table) -> Self {
-        Section { name: name.to_string(), table, read: RefCell::new(BTreeSet::new()) }
+        Section {
+            name: name.to_string(),
+            table,
+            read: RefCell::new(BTreeSet::new()),
+        }
     }
 
     /// The sub-table `key` of the root (or an empty one), as a section.
@@ -78,7 +82,10 @@ impl<'a> Section<'a> {
     }
 
     pub(crate) fn missing(&self, key: &str, hint: &str) -> ScenarioError {
-        ScenarioError::MissingKey { key: self.key(key), hint: hint.to_string() }
+        ScenarioError::MissingKey {
+            key: self.key(key),
+            hint: hint.to_string(),
+        }
     }
 
     /// A quantity of dimension `dim`, in SI: a bare number (taken as SI) or `"value unit"`.
@@ -88,8 +95,10 @@ impl<'a> Section<'a> {
             Some(Value::Integer(i)) => *i as f64,
             Some(Value::Float(f)) => *f,
             Some(Value::String(text)) => {
-                let q = parse_quantity(text)
-                    .map_err(|source| ScenarioError::BadQuantity { key: self.key(key), source })?;
+                let q = parse_quantity(text).map_err(|reason| ScenarioError::BadQuantity {
+                    key: self.key(key),
+                    reason,
+                })?;
                 if q.dimension != dim {
                     return Err(ScenarioError::WrongDimension {
                         key: self.key(key),
@@ -103,14 +112,18 @@ impl<'a> Section<'a> {
             Some(v) => return Err(self.wrong_type(key, &format!("a {}", dim.describe()), v)),
         };
         if !value.is_finite() {
-            return Err(ScenarioError::BadValue { key: self.key(key), reason: "must be finite".into() });
+            return Err(ScenarioError::BadValue {
+                key: self.key(key),
+                reason: "must be finite".into(),
+            });
         }
         Ok(Some(value))
     }
 
     /// A required quantity.
     pub(crate) fn required(&self, key: &str, dim: Dimension) -> Result<f64> {
-        self.quantity(key, dim)?.ok_or_else(|| self.missing(key, ""))
+        self.quantity(key, dim)?
+            .ok_or_else(|| self.missing(key, ""))
     }
 
     /// A quantity with a default.
@@ -154,14 +167,20 @@ impl<'a> Section<'a> {
 
     /// One of `choices`, by name.
     pub(crate) fn choice<T: Copy>(&self, key: &str, choices: &[(&str, T)]) -> Result<Option<T>> {
-        let Some(s) = self.string(key)? else { return Ok(None) };
-        choices.iter().find(|(n, _)| *n == s).map(|(_, v)| Some(*v)).ok_or_else(|| {
-            let names: Vec<String> = choices.iter().map(|(n, _)| format!("\"{n}\"")).collect();
-            ScenarioError::BadValue {
-                key: self.key(key),
-                reason: format!("\"{s}\" is not one of {}", names.join(", ")),
-            }
-        })
+        let Some(s) = self.string(key)? else {
+            return Ok(None);
+        };
+        choices
+            .iter()
+            .find(|(n, _)| *n == s)
+            .map(|(_, v)| Some(*v))
+            .ok_or_else(|| {
+                let names: Vec<String> = choices.iter().map(|(n, _)| format!("\"{n}\"")).collect();
+                ScenarioError::BadValue {
+                    key: self.key(key),
+                    reason: format!("\"{s}\" is not one of {}", names.join(", ")),
+                }
+            })
     }
 
     /// Fails on the first key that was not read; `context` explains why keys may not belong.
@@ -176,7 +195,10 @@ impl<'a> Section<'a> {
                 } else {
                     format!(" ({context}; keys here: {})", known.join(", "))
                 };
-                Err(ScenarioError::UnknownKey { key: self.key(k), hint })
+                Err(ScenarioError::UnknownKey {
+                    key: self.key(k),
+                    hint,
+                })
             }
         }
     }

@@ -8,7 +8,9 @@ use std::path::Path;
 #[test]
 fn every_preset_parses_and_runs() {
     for p in &PRESETS {
-        let s = p.scenario().unwrap_or_else(|e| panic!("preset {}: {e}", p.name));
+        let s = p
+            .scenario()
+            .unwrap_or_else(|e| panic!("preset {}: {e}", p.name));
         simulate(&s, &mut ()).unwrap_or_else(|e| panic!("preset {}: {e}", p.name));
     }
 }
@@ -27,7 +29,11 @@ fn paper_pid_reduces_body_displacement_rms_against_passive() {
     for seed in 2..6 {
         let mut s = controlled.clone();
         s.simulation.seed = seed;
-        let p = simulate(&s.passive(), &mut ()).unwrap().whole.body_disp_m.rms;
+        let p = simulate(&s.passive(), &mut ())
+            .unwrap()
+            .whole
+            .body_disp_m
+            .rms;
         let q = simulate(&s, &mut ()).unwrap().whole.body_disp_m.rms;
         assert!(q < p, "seed {seed}: controlled {q} >= passive {p}");
     }
@@ -51,7 +57,12 @@ fn paper_values_are_those_of_table_3() {
 
 #[test]
 fn overriding_a_preset_key_keeps_the_rest() {
-    let s = from_toml_str("preset = \"paper\"\n[spring]\nstiffness = \"12 N/mm\"\n", "t", Path::new(".")).unwrap();
+    let s = from_toml_str(
+        "preset = \"paper\"\n[spring]\nstiffness = \"12 N/mm\"\n",
+        "t",
+        Path::new("."),
+    )
+    .unwrap();
     assert_eq!(s.quarter_car.spring_stiffness, 12000.0);
     assert_eq!(s.quarter_car.vehicle.sprung_mass, 400.0);
 }
@@ -60,8 +71,17 @@ fn overriding_a_preset_key_keeps_the_rest() {
 fn every_assumed_value_says_why() {
     for p in &PRESETS {
         for line in p.toml.lines().filter(|l| l.contains("assumed")) {
-            let reason = line.split("assumed").nth(1).unwrap_or("").trim_start_matches(':').trim();
-            assert!(reason.len() > 3, "preset {}: no reason on line {line:?}", p.name);
+            let reason = line
+                .split("assumed")
+                .nth(1)
+                .unwrap_or("")
+                .trim_start_matches(':')
+                .trim();
+            assert!(
+                reason.len() > 3,
+                "preset {}: no reason on line {line:?}",
+                p.name
+            );
         }
     }
 }

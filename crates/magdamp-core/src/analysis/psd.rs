@@ -37,7 +37,10 @@ pub struct Psd {
 /// Welch PSD of `x` sampled at `fs` Hz with segments of `segment` samples.
 pub fn welch(x: &[f64], fs: f64, segment: usize) -> Result<Psd, PsdError> {
     if segment < 2 || segment > x.len() {
-        return Err(PsdError::BadSegment { segment, len: x.len() });
+        return Err(PsdError::BadSegment {
+            segment,
+            len: x.len(),
+        });
     }
     if !(fs > 0.0 && fs.is_finite()) {
         return Err(PsdError::BadRate { fs });
@@ -75,12 +78,19 @@ pub fn welch(x: &[f64], fs: f64, segment: usize) -> Result<Psd, PsdError> {
         .enumerate()
         .map(|(j, s)| {
             // One-sided: double every bin but DC and (for even n) Nyquist.
-            let fold = if j == 0 || (n % 2 == 0 && j == bins - 1) { 1.0 } else { 2.0 };
+            let fold = if j == 0 || (n % 2 == 0 && j == bins - 1) {
+                1.0
+            } else {
+                2.0
+            };
             fold * scale * s / segments as f64
         })
         .collect();
     let frequencies = (0..bins).map(|j| j as f64 * fs / n as f64).collect();
-    Ok(Psd { frequencies, density })
+    Ok(Psd {
+        frequencies,
+        density,
+    })
 }
 
 #[cfg(test)]
@@ -94,12 +104,19 @@ mod tests {
         let mut state = 12345u64;
         let x: Vec<f64> = (0..1 << 16)
             .map(|_| {
-                state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                if state >> 63 == 1 { 1.0 } else { -1.0 }
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                if state >> 63 == 1 {
+                    1.0
+                } else {
+                    -1.0
+                }
             })
             .collect();
         let p = welch(&x, 100.0, 256).unwrap();
-        let mean = p.density[1..p.density.len() - 1].iter().sum::<f64>() / (p.density.len() - 2) as f64;
+        let mean =
+            p.density[1..p.density.len() - 1].iter().sum::<f64>() / (p.density.len() - 2) as f64;
         assert!((mean * 50.0 - 1.0).abs() < 0.03, "mean density {mean}");
     }
 
@@ -107,8 +124,9 @@ mod tests {
     #[test]
     fn sine_power() {
         let fs = 1000.0;
-        let x: Vec<f64> =
-            (0..20000).map(|k| 2.0 * (2.0 * std::f64::consts::PI * 50.0 * k as f64 / fs).sin()).collect();
+        let x: Vec<f64> = (0..20000)
+            .map(|k| 2.0 * (2.0 * std::f64::consts::PI * 50.0 * k as f64 / fs).sin())
+            .collect();
         let p = welch(&x, fs, 1000).unwrap();
         let df = fs / 1000.0;
         let total: f64 = p.density.iter().sum::<f64>() * df;

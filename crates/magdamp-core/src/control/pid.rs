@@ -80,7 +80,15 @@ impl PidController {
                 requirement: "must be greater than controller.output_min",
             });
         }
-        Ok(PidController { config, period, min, max, integral: 0.0, derivative: 0.0, previous: None })
+        Ok(PidController {
+            config,
+            period,
+            min,
+            max,
+            integral: 0.0,
+            derivative: 0.0,
+            previous: None,
+        })
     }
 
     /// One tick on measured value `y`.
@@ -98,8 +106,8 @@ impl PidController {
         };
         let candidate = self.integral + c.ki * tc * e;
         let unclamped = c.bias + p + candidate + d;
-        let pushes_out = (unclamped > self.max && c.ki * e > 0.0)
-            || (unclamped < self.min && c.ki * e < 0.0);
+        let pushes_out =
+            (unclamped > self.max && c.ki * e > 0.0) || (unclamped < self.min && c.ki * e < 0.0);
         if !pushes_out {
             self.integral = candidate;
         }
@@ -155,11 +163,20 @@ mod tests {
     #[test]
     fn anti_windup_holds_integral_while_pushing_out() {
         let mut pid = PidController::new(config(2.0, 10.0, 0.0, 0.0), 0.1, (-1.0, 1.0)).unwrap();
-        let expected = [(-0.1, 0.3, 0.1), (-0.3, 1.0, 0.4), (-0.3, 1.0, 0.4), (0.2, -0.2, 0.2)];
+        let expected = [
+            (-0.1, 0.3, 0.1),
+            (-0.3, 1.0, 0.4),
+            (-0.3, 1.0, 0.4),
+            (0.2, -0.2, 0.2),
+        ];
         for (y, u, i) in expected {
             let got = pid.step(y);
             assert!(close(got, u), "y {y}: u {got}, expected {u}");
-            assert!(close(pid.integral, i), "y {y}: I {}, expected {i}", pid.integral);
+            assert!(
+                close(pid.integral, i),
+                "y {y}: I {}, expected {i}",
+                pid.integral
+            );
         }
     }
 
@@ -178,8 +195,7 @@ mod tests {
     /// y 0 → D 0; y 0.3 → D = −3·0.3/0.3 = −3; y 0.3 → D = (2/3)(−3) = −2; y 0.0 → D = −4/3 + 3 = 5/3.
     #[test]
     fn filtered_derivative_on_measurement() {
-        let mut pid =
-            PidController::new(config(0.0, 0.0, 3.0, 0.2), 0.1, (-100.0, 100.0)).unwrap();
+        let mut pid = PidController::new(config(0.0, 0.0, 3.0, 0.2), 0.1, (-100.0, 100.0)).unwrap();
         let expected = [(0.0, 0.0), (0.3, -3.0), (0.3, -2.0), (0.0, 5.0 / 3.0)];
         for (y, d) in expected {
             let got = pid.step(y);

@@ -130,7 +130,12 @@ mod tests {
 
     #[test]
     fn bump_shape() {
-        let b = Bump { height: 0.05, length: 0.5, start: 1.0, speed: 1.0 };
+        let b = Bump {
+            height: 0.05,
+            length: 0.5,
+            start: 1.0,
+            speed: 1.0,
+        };
         assert_eq!(b.at(0.99), 0.0);
         assert!((b.at(1.25) - 0.05).abs() < 1e-15);
         assert_eq!(b.at(1.6), 0.0);
@@ -138,7 +143,13 @@ mod tests {
 
     #[test]
     fn trapezoid_shape() {
-        let t = Trapezoid { height: 0.02, ramp_length: 0.1, top_length: 0.3, start: 0.0, speed: 1.0 };
+        let t = Trapezoid {
+            height: 0.02,
+            ramp_length: 0.1,
+            top_length: 0.3,
+            start: 0.0,
+            speed: 1.0,
+        };
         assert!((t.at(0.05) - 0.01).abs() < 1e-15);
         assert_eq!(t.at(0.2), 0.02);
         assert!((t.at(0.45) - 0.01).abs() < 1e-12);
@@ -147,7 +158,10 @@ mod tests {
 
     #[test]
     fn step_at_start_is_up() {
-        let s = Step { height: 0.01, start: 0.5 };
+        let s = Step {
+            height: 0.01,
+            start: 0.5,
+        };
         assert_eq!(s.at(0.4999), 0.0);
         assert_eq!(s.at(0.5), 0.01);
     }

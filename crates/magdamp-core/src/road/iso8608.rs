@@ -114,7 +114,9 @@ mod tests {
 
     #[test]
     fn class_roughness_table() {
-        let expected = [16.0, 64.0, 256.0, 1024.0, 4096.0, 16384.0, 65536.0, 262144.0];
+        let expected = [
+            16.0, 64.0, 256.0, 1024.0, 4096.0, 16384.0, 65536.0, 262144.0,
+        ];
         for (c, e) in Iso8608Class::ALL.iter().zip(expected) {
             assert!((c.roughness() / (e * 1e-6) - 1.0).abs() < 1e-12);
         }

@@ -91,7 +91,12 @@ impl RoadSpec {
     /// Checks the parameters; names the offending `road.*` key.
     pub fn validate(&self) -> Result<()> {
         match self {
-            RoadSpec::Iso8608 { roughness, speed, lower_cutoff, method } => {
+            RoadSpec::Iso8608 {
+                roughness,
+                speed,
+                lower_cutoff,
+                method,
+            } => {
                 positive("road.roughness", *roughness)?;
                 positive("road.speed", *speed)?;
                 positive("road.lower_cutoff", *lower_cutoff)?;
@@ -118,9 +123,18 @@ impl RoadSpec {
         self.validate()?;
         let rng = || ChaCha8Rng::seed_from_u64(seed);
         Ok(match self {
-            RoadSpec::Iso8608 { roughness, speed, lower_cutoff, .. } => RoadGenerator::FilteredNoise(
-                FilteredNoise::new(*roughness, *speed, *lower_cutoff, h, rng()),
-            ),
+            RoadSpec::Iso8608 {
+                roughness,
+                speed,
+                lower_cutoff,
+                ..
+            } => RoadGenerator::FilteredNoise(FilteredNoise::new(
+                *roughness,
+                *speed,
+                *lower_cutoff,
+                h,
+                rng(),
+            )),
             RoadSpec::WhiteNoise(w) => RoadGenerator::WhiteNoise(w.stream(h, rng())),
             RoadSpec::Series { times, values } => RoadGenerator::Series(RecordedSeries::new(
                 times.clone(),
@@ -128,7 +142,11 @@ impl RoadSpec {
                 h,
                 duration,
             )?),
-            _ => RoadGenerator::Deterministic { spec: self.clone(), step: h, k: 0 },
+            _ => RoadGenerator::Deterministic {
+                spec: self.clone(),
+                step: h,
+                k: 0,
+            },
         })
     }
 

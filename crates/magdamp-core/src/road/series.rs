@@ -8,10 +8,17 @@ use std::sync::Arc;
 pub(crate) fn validate(times: &[f64], values: &[f64]) -> Result<()> {
     let bad = |reason: String| Err(ModelError::BadRecord { reason });
     if times.len() != values.len() {
-        return bad(format!("{} times but {} displacements", times.len(), values.len()));
+        return bad(format!(
+            "{} times but {} displacements",
+            times.len(),
+            values.len()
+        ));
     }
     if times.len() < 2 {
-        return bad(format!("a record needs at least 2 rows, this one has {}", times.len()));
+        return bad(format!(
+            "a record needs at least 2 rows, this one has {}",
+            times.len()
+        ));
     }
     for (row, (t, x)) in times.iter().zip(values).enumerate() {
         if !t.is_finite() || !x.is_finite() {
@@ -19,7 +26,10 @@ pub(crate) fn validate(times: &[f64], values: &[f64]) -> Result<()> {
         }
     }
     if let Some(row) = times.windows(2).position(|w| w[1] <= w[0]) {
-        return bad(format!("times must increase strictly, but row {} does not", row + 2));
+        return bad(format!(
+            "times must increase strictly, but row {} does not",
+            row + 2
+        ));
     }
     Ok(())
 }
@@ -50,9 +60,18 @@ impl RecordedSeries {
             });
         }
         if last < duration * (1.0 - 1e-12) {
-            return Err(ModelError::RecordTooShort { record_end_s: last, duration_s: duration });
+            return Err(ModelError::RecordTooShort {
+                record_end_s: last,
+                duration_s: duration,
+            });
         }
-        Ok(RecordedSeries { times, values, step, k: 0, cursor: 0 })
+        Ok(RecordedSeries {
+            times,
+            values,
+            step,
+            k: 0,
+            cursor: 0,
+        })
     }
 }
 

@@ -43,9 +43,10 @@ impl BandLimitedWhiteNoise {
             scale: self.gain * (self.power / self.sample_time).sqrt(),
             limit: self.limit.unwrap_or(f64::INFINITY),
             smoothing: self.cutoff.map(|fc| 1.0 - (-2.0 * PI * fc * h).exp()),
-            holds_per_step: h / self.sample_time,
+            steps_per_hold: self.sample_time / h,
             k: 0,
-            held_index: None,
+            next_hold: 0,
+            holds: 0,
             held: 0.0,
             filtered: 0.0,
             rng,
@@ -59,9 +60,12 @@ pub struct WhiteNoiseStream {
     scale: f64,
     limit: f64,
     smoothing: Option<f64>,
-    holds_per_step: f64,
+    steps_per_hold: f64,
     k: u64,
-    held_index: Option<u64>,
+    /// Grid index at which the next hold interval starts.
+    next_hold: u64,
+    /// Hold intervals started so far.
+    holds: u64,
     held: f64,
     filtered: f64,
     rng: ChaCha8Rng,
@@ -69,15 +73,16 @@ pub struct WhiteNoiseStream {
 
 impl Excitation for WhiteNoiseStream {
     fn next_sample(&mut self) -> f64 {
-        // Which hold interval grid point k falls in; the small bias keeps exact multiples from
-        // rounding down.
-        let index = (self.k as f64 * self.holds_per_step * (1.0 + 1e-12)).floor() as u64;
-        self.k += 1;
-        if self.held_index != Some(index) {
-            self.held_index = Some(index);
+        // A new value at the first grid point at or after each multiple of T_s (the small bias
+        // keeps exact multiples from rounding up a step).
+        if self.k >= self.next_hold {
+            self.holds += 1;
+            self.next_hold =
+                (self.holds as f64 * self.steps_per_hold * (1.0 - 1e-12)).ceil() as u64;
             let xi: f64 = self.rng.sample(StandardNormal);
             self.held = (self.scale * xi).clamp(-self.limit, self.limit);
         }
+        self.k += 1;
         match self.smoothing {
             None => self.held,
             Some(alpha) => {
@@ -96,7 +101,13 @@ mod tests {
     use rand::SeedableRng;
 
     fn noise(limit: Option<f64>) -> BandLimitedWhiteNoise {
-        BandLimitedWhiteNoise { power: 1e-7, sample_time: 0.01, gain: 1.0, limit, cutoff: None }
+        BandLimitedWhiteNoise {
+            power: 1e-7,
+            sample_time: 0.01,
+            gain: 1.0,
+            limit,
+            cutoff: None,
+        }
     }
 
     #[test]
@@ -104,7 +115,10 @@ mod tests {
         let mut s = noise(None).stream(1e-4, ChaCha8Rng::seed_from_u64(3));
         let samples: Vec<f64> = (0..1_000_000).map(|_| s.next_sample()).collect();
         for chunk in samples.chunks(100) {
-            assert!(chunk.iter().all(|v| *v == chunk[0]), "value must be held for 100 steps");
+            assert!(
+                chunk.iter().all(|v| *v == chunk[0]),
+                "value must be held for 100 steps"
+            );
         }
         // Variance P/T_s = 1e-5 m², from 10 000 independent held values: ±1.4 % (1σ).
         let var = samples.iter().map(|v| v * v).sum::<f64>() / samples.len() as f64;

@@ -14,7 +14,11 @@ pub fn paper_car() -> QuarterCar {
             tire_liftoff: false,
         },
         spring_stiffness: 9_000.0,
-        damper: Damper { linear: 10_000.0, quadratic: 0.0, rod_coupling: 0.0 },
+        damper: Damper {
+            linear: 10_000.0,
+            quadratic: 0.0,
+            rod_coupling: 0.0,
+        },
         magnet: MagnetCircuit {
             model: MagnetModel::Hybrid,
             core_area: 2e-4,
@@ -27,8 +31,16 @@ pub fn paper_car() -> QuarterCar {
             stop_gap: 1e-3,
             stop_stiffness: None,
         },
-        coil: Coil { resistance: 95.0, inductance: 0.1 },
-        driver: Driver { mode: DriveMode::Current, max_voltage: 24.0, max_current: 10.0, max_force: 0.0 },
+        coil: Coil {
+            resistance: 95.0,
+            inductance: 0.1,
+        },
+        driver: Driver {
+            mode: DriveMode::Current,
+            max_voltage: 24.0,
+            max_current: 10.0,
+            max_force: 0.0,
+        },
     }
 }
 
@@ -36,11 +48,20 @@ pub fn paper_car() -> QuarterCar {
 pub fn sine_scenario(car: QuarterCar, amplitude: f64, frequency: f64, duration: f64) -> Scenario {
     Scenario {
         name: "sine".into(),
-        simulation: SimulationSettings { duration, step: 1e-4, output_step: 1e-3, window: 2.0, seed: 1 },
+        simulation: SimulationSettings {
+            duration,
+            step: 1e-4,
+            output_step: 1e-3,
+            window: 2.0,
+            seed: 1,
+        },
         quarter_car: car,
         sensors: SensorConfig::default(),
         controller: ControllerSpec::Passive,
         control_period: 1e-3,
-        road: RoadSpec::Sine(SineWave { amplitude, frequency }),
+        road: RoadSpec::Sine(SineWave {
+            amplitude,
+            frequency,
+        }),
     }
 }
