@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use magdamp_core::{simulate, Comparison, ModelError, Scenario, Summary, TimeSeries};
+use magdamp_core::{simulate, Comparison, ModelError, Scenario, Summary};
 use magdamp_scenario::{output, ScenarioError, PRESETS};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -103,31 +103,28 @@ fn load(scenario: &str) -> Result<Scenario> {
     Ok(magdamp_scenario::load(scenario)?)
 }
 
-/// Runs with the time series recorded.
-fn simulate_recorded(scenario: &Scenario) -> Result<(TimeSeries, Summary)> {
-    let mut series = TimeSeries::default();
-    let summary = simulate(scenario, &mut series)
-        .with_context(|| format!("scenario \"{}\"", scenario.name))?;
-    Ok((series, summary))
-}
-
-fn write_run(dir: &Path, series: &TimeSeries, summary: &Summary) -> Result<()> {
+/// Runs `scenario` recording into `dir`: `timeseries.csv` streamed as the run goes, then
+/// `summary.json`. Returns the summary and the number of rows.
+fn run_into(scenario: &Scenario, dir: &Path) -> Result<(Summary, usize)> {
     let [csv, json] = output::run_outputs(dir);
-    output::write_timeseries(&csv, &series.rows)?;
-    output::write_summary(&json, summary)?;
-    Ok(())
+    let mut recorder = output::CsvRecorder::create(&csv)?;
+    let summary = simulate(scenario, &mut recorder)
+        .with_context(|| format!("scenario \"{}\"", scenario.name))?;
+    let rows = recorder.rows();
+    recorder.finish()?;
+    output::write_summary(&json, &summary)?;
+    Ok((summary, rows))
 }
 
 fn run(scenario: &str, out: &Path) -> Result<()> {
     // Earlier results go first, so that no failure below leaves files that look like this run's.
     output::clear(&output::run_outputs(out))?;
     let scenario = load(scenario)?;
-    let (series, summary) = simulate_recorded(&scenario)?;
-    write_run(out, &series, &summary)?;
+    let (summary, rows) = run_into(&scenario, out)?;
     println!(
         "{}: {} rows, body displacement RMS {:.4} mm, body acceleration RMS {:.4} m/s^2 -> {}",
         scenario.name,
-        series.rows.len(),
+        rows,
         summary.whole.body_disp_m.rms * 1e3,
         summary.whole.body_acc_m_s2.rms,
         out.display()
@@ -145,12 +142,17 @@ fn compare(scenario: &str, out: &Path) -> Result<()> {
     let controlled = load(scenario)?;
     let passive = controlled.passive();
 
-    let (p_series, p_summary) = simulate_recorded(&passive).context("passive run")?;
-    let (c_series, c_summary) = simulate_recorded(&controlled).context("controlled run")?;
-    let comparison = Comparison::new(p_summary, c_summary);
-    write_run(&passive_dir, &p_series, &comparison.passive)?;
-    write_run(&controlled_dir, &c_series, &comparison.controlled)?;
-    output::write_comparison(&comparison_path, &comparison)?;
+    let written = (|| {
+        let (p_summary, _) = run_into(&passive, &passive_dir).context("passive run")?;
+        let (c_summary, _) = run_into(&controlled, &controlled_dir).context("controlled run")?;
+        let comparison = Comparison::new(p_summary, c_summary);
+        output::write_comparison(&comparison_path, &comparison)?;
+        anyhow::Ok(comparison)
+    })();
+    // If the controlled run fails, the passive results alone must not stay behind.
+    let comparison = written.inspect_err(|_| {
+        let _ = output::clear(&stale);
+    })?;
     print!("{}", table::render(&controlled, &comparison));
     println!("\nwritten: {}", out.display());
     Ok(())

@@ -48,6 +48,24 @@ pub enum ModelError {
         /// The magnet's negative stiffness, N/m.
         magnet_n_per_m: f64,
     },
+    /// A run too long to simulate (more steps than magdamp runs in one go).
+    #[error("{key}: the run would take {steps:.3e} RK4 steps, more than the limit of {limit:.0e}; shorten simulation.duration or lengthen simulation.step")]
+    TooManySteps {
+        /// The key that makes it so.
+        key: &'static str,
+        /// The number of steps asked for.
+        steps: f64,
+        /// The limit.
+        limit: f64,
+    },
+    /// A value that does not fit the run.
+    #[error("{key}: {reason}")]
+    Unsupported {
+        /// The scenario key.
+        key: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
     /// A recorded road that ends before the run does.
     #[error("road.path: the record ends at t = {record_end_s} s but the run lasts {duration_s} s")]
     RecordTooShort {
@@ -114,6 +132,9 @@ pub(crate) fn finite(key: &'static str, value: f64) -> Result<()> {
     }
 }
 
+/// The most RK4 steps one run may take (about an hour of compute at 100 ns a step).
+pub(crate) const MAX_STEPS: f64 = 4e10;
+
 /// The whole number of `base` periods in `value`, or an error naming both keys.
 pub(crate) fn whole_multiple(
     key: &'static str,
@@ -124,6 +145,13 @@ pub(crate) fn whole_multiple(
     positive(key, value)?;
     let ratio = value / base;
     let n = ratio.round();
+    if n > MAX_STEPS {
+        return Err(ModelError::TooManySteps {
+            key,
+            steps: n,
+            limit: MAX_STEPS,
+        });
+    }
     if n >= 1.0 && (ratio - n).abs() <= 1e-9 * n {
         Ok(n as usize)
     } else {

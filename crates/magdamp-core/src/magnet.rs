@@ -148,11 +148,13 @@ impl MagnetCircuit {
     }
 
     /// The paper's secant stiffness `k_e = k_s + F/(x_u − x_s)` (eq. 24), for comparison only:
-    /// `F` is the change of the magnet force from the static point, `deflection = x_s − x_u`.
+    /// `F = F_act = −(F_m(z0 + δ, i) − F_m(z0, 0))` is the magnet's force on the body and
+    /// `deflection = δ = x_s − x_u`, so `k_e = k_s + ΔF_m/δ`. It diverges as `δ → 0` at any
+    /// `i ≠ 0`, which is why MODEL.md §5 uses the tangent.
     pub fn secant_stiffness_paper(&self, spring: f64, deflection: f64, current: f64) -> f64 {
-        let f =
-            self.force(self.static_gap + deflection, current) - self.force(self.static_gap, 0.0);
-        spring + f / (-deflection)
+        let on_body =
+            -(self.force(self.static_gap + deflection, current) - self.force(self.static_gap, 0.0));
+        spring + on_body / (-deflection)
     }
 
     /// The precomputed form used in the hot loop.
@@ -255,6 +257,20 @@ mod tests {
         let m = paper();
         assert_eq!(m.force(0.0005, 0.0), m.force(0.001, 0.0));
         assert!(m.force(-0.01, 0.0).is_finite());
+    }
+
+    #[test]
+    fn paper_secant_tends_to_the_tangent_at_zero_current() {
+        let m = paper();
+        let tangent = m.tangent_stiffness(9000.0, 0.015, 0.0);
+        for d in [1e-5, -1e-5] {
+            let secant = m.secant_stiffness_paper(9000.0, d, 0.0);
+            assert!(
+                (secant / tangent - 1.0).abs() < 1e-3,
+                "secant {secant}, tangent {tangent}"
+            );
+        }
+        assert!(tangent < 9000.0, "the magnet softens the suspension");
     }
 
     #[test]

@@ -138,7 +138,9 @@ impl Accumulator {
 #[derive(Clone, Debug)]
 pub struct MetricsAccumulator {
     whole: [Accumulator; 4],
+    /// Windows so far; they are added as rows reach them, up to `window_count`.
     windows: Vec<[Accumulator; 2]>,
+    window_count: u64,
     window_length: f64,
     duration: f64,
     rows_per_window: u64,
@@ -154,10 +156,11 @@ impl MetricsAccumulator {
     pub fn new(duration: f64, output_step: f64, rows_per_window: u64, resistance: f64) -> Self {
         let window_length = rows_per_window as f64 * output_step;
         let total_rows = (duration / output_step).round() as u64;
-        let count = total_rows.div_ceil(rows_per_window).max(1) as usize;
+        let count = total_rows.div_ceil(rows_per_window).max(1);
         MetricsAccumulator {
             whole: Default::default(),
-            windows: vec![Default::default(); count],
+            windows: Vec::new(),
+            window_count: count,
             window_length,
             duration,
             rows_per_window,
@@ -176,7 +179,10 @@ impl MetricsAccumulator {
         self.whole[2].add(r.deflection_m);
         self.whole[3].add(r.tire_force_n);
         // Half-open windows; the last one is closed so the final row belongs to it.
-        let w = ((self.row / self.rows_per_window) as usize).min(self.windows.len() - 1);
+        let w = (self.row / self.rows_per_window).min(self.window_count - 1) as usize;
+        if w == self.windows.len() {
+            self.windows.push(Default::default());
+        }
         self.windows[w][0].add(r.body_disp_m);
         self.windows[w][1].add(r.body_acc_m_s2);
         self.power += r.coil_voltage_v * r.coil_current_a;

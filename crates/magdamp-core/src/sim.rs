@@ -2,7 +2,7 @@
 //! control tick, recording at each output step through an [`Observer`].
 
 use crate::control::{Controller, ControllerSpec};
-use crate::error::{positive, whole_multiple, ModelError, Result};
+use crate::error::{positive, whole_multiple, ModelError, Result, MAX_STEPS};
 use crate::metrics::{MetricsAccumulator, Summary};
 use crate::quarter_car::{Plant, QuarterCar, State, StepInput};
 use crate::road::{Excitation, RoadGenerator, RoadSpec};
@@ -101,6 +101,27 @@ impl Scenario {
             "simulation.output_step",
             s.output_step,
         )?;
+        let steps = rows as f64 * per_output as f64;
+        if steps > MAX_STEPS {
+            return Err(ModelError::TooManySteps {
+                key: "simulation.duration",
+                steps,
+                limit: MAX_STEPS,
+            });
+        }
+        let control_ticks = rows * per_output / per_control;
+        if self.sensors.latency_ticks >= control_ticks.max(1) {
+            return Err(ModelError::Unsupported {
+                key: "sensors.latency_ticks",
+                reason: format!(
+                    "a latency of {} ticks is not shorter than the run's {control_ticks} control ticks",
+                    self.sensors.latency_ticks
+                ),
+            });
+        }
+        if let RoadSpec::WhiteNoise(w) = &self.road {
+            whole_multiple("road.sample_time", w.sample_time, "simulation.step", s.step)?;
+        }
         Ok(Timing {
             per_control,
             per_output,

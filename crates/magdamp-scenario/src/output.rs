@@ -3,7 +3,7 @@
 //! so a file that exists is complete.
 
 use crate::error::{Result, ScenarioError};
-use magdamp_core::{Comparison, Row, Summary};
+use magdamp_core::{Comparison, Observer, Row, Summary};
 use serde::Serialize;
 use std::fs;
 use std::io::Write;
@@ -111,18 +111,87 @@ fn write_atomic(
     })
 }
 
-/// Writes `timeseries.csv`: the header of SCENARIO.md, then one row per output step (SI, shortest
-/// round-trip decimal form of each value).
-pub fn write_timeseries(path: &Path, rows: &[Row]) -> Result<()> {
-    write_atomic(path, |out| {
-        let mut w = csv::Writer::from_writer(out);
-        w.write_record(Row::COLUMNS)?;
-        for r in rows {
-            w.write_record(r.values().iter().map(|v| v.to_string()))?;
+/// Streams `timeseries.csv` as the run goes: the header of SCENARIO.md, then one row per output
+/// step (SI, each value in shortest round-trip form). Rows go to `timeseries.partial`, renamed into
+/// place by [`CsvRecorder::finish`]; a recorder dropped unfinished (a failed run) removes it, so
+/// memory stays constant and no partial file is ever left to look whole.
+pub struct CsvRecorder {
+    path: PathBuf,
+    partial: PathBuf,
+    writer: Option<csv::Writer<std::io::BufWriter<fs::File>>>,
+    error: Option<std::io::Error>,
+    rows: usize,
+}
+
+impl CsvRecorder {
+    /// Starts a recording that will become `path`.
+    pub fn create(path: &Path) -> Result<CsvRecorder> {
+        if let Some(dir) = path.parent() {
+            fs::create_dir_all(dir).map_err(|e| io_error(dir, e))?;
         }
-        w.flush()?;
-        Ok(())
-    })
+        let partial = path.with_extension("partial");
+        let file = fs::File::create(&partial).map_err(|e| io_error(&partial, e))?;
+        let mut writer = csv::Writer::from_writer(std::io::BufWriter::new(file));
+        writer
+            .write_record(Row::COLUMNS)
+            .map_err(|e| io_error(&partial, e))?;
+        Ok(CsvRecorder {
+            path: path.to_path_buf(),
+            partial,
+            writer: Some(writer),
+            error: None,
+            rows: 0,
+        })
+    }
+
+    /// Rows recorded so far.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Flushes, syncs and renames the file into place.
+    pub fn finish(mut self) -> Result<()> {
+        if let Some(e) = self.error.take() {
+            return Err(io_error(&self.partial, e));
+        }
+        let Some(writer) = self.writer.take() else {
+            return Ok(());
+        };
+        let result = (|| -> std::io::Result<()> {
+            let file = writer
+                .into_inner()
+                .map_err(|e| e.into_error())?
+                .into_inner()
+                .map_err(|e| e.into_error())?;
+            file.sync_all()?;
+            fs::rename(&self.partial, &self.path)
+        })();
+        result.map_err(|e| io_error(&self.path, e))
+    }
+}
+
+impl Observer for CsvRecorder {
+    fn observe(&mut self, row: &Row) {
+        if self.error.is_some() {
+            return;
+        }
+        if let Some(w) = self.writer.as_mut() {
+            // `{:?}` is the shortest round-trip form and switches to exponents for tiny values.
+            if let Err(e) = w.write_record(row.values().iter().map(|v| format!("{v:?}"))) {
+                self.error = Some(e.into());
+            }
+        }
+        self.rows += 1;
+    }
+}
+
+impl Drop for CsvRecorder {
+    fn drop(&mut self) {
+        if self.writer.is_some() {
+            self.writer = None;
+            let _ = fs::remove_file(&self.partial);
+        }
+    }
 }
 
 /// Writes any serialisable value as pretty JSON.
