@@ -547,6 +547,36 @@ fn zero_step_and_periods_not_multiple_of_step_are_rejected_naming_the_key() {
 }
 
 #[test]
+fn runs_too_long_to_simulate_are_rejected_not_aborted() {
+    // Found in review: these once aborted on a huge allocation or hung on a wrapped step count.
+    assert_scenario_rejected(
+        "preset = \"paper\"\n[simulation]\nduration = 1e12\n",
+        &["simulation.duration"],
+    );
+    assert_scenario_rejected(
+        "preset = \"paper\"\n[simulation]\nstep = 1e-300\n",
+        &["simulation.output_step"],
+    );
+    assert_scenario_rejected(
+        "preset = \"paper\"\n[sensors]\nlatency_ticks = 100000000000\n",
+        &["sensors.latency_ticks"],
+    );
+}
+
+#[test]
+fn white_noise_sample_time_must_be_a_multiple_of_the_step() {
+    // Shorter than the step, the held noise would silently carry more power than asked for.
+    assert_scenario_rejected(
+        "preset = \"paper\"\n[road]\nsample_time = \"0.01 ms\"\n",
+        &["road.sample_time"],
+    );
+    assert_scenario_rejected(
+        "preset = \"paper\"\n[road]\nsample_time = \"0.15 ms\"\n",
+        &["road.sample_time"],
+    );
+}
+
+#[test]
 fn statically_unstable_gap_is_rejected_naming_magnet_static_gap() {
     // A narrow gap: the magnet's negative stiffness at 2 mm beats the 9 N/mm spring.
     assert_scenario_rejected(

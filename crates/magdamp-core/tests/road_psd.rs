@@ -9,14 +9,20 @@ use magdamp_core::{Iso8608Class, Iso8608Method, RoadSpec};
 /// Octave bands `[f, 2f)` from `4 f0` up to `f_max/4`, each as (start, level error in dB).
 /// A band is judged only where it holds at least 100 independent estimates (bins × segments),
 /// so the estimator's own scatter is about 4.3/√100 ≈ 0.4 dB (MODEL.md §6).
-fn octave_errors(class: Iso8608Class, speed: f64, seconds: f64, seed: u64) -> Vec<(f64, f64)> {
+fn octave_errors(
+    class: Iso8608Class,
+    speed: f64,
+    method: Iso8608Method,
+    seconds: f64,
+    seed: u64,
+) -> Vec<(f64, f64)> {
     let h = 1e-3;
     let n = (seconds / h) as usize;
     let spec = RoadSpec::Iso8608 {
         roughness: class.roughness(),
         speed,
         lower_cutoff: 0.01,
-        method: Iso8608Method::FilteredNoise,
+        method,
     };
     let mut road = spec.generator(h, seconds, seed).unwrap();
     let x: Vec<f64> = (0..n).map(|_| road.next_sample()).collect();
@@ -24,7 +30,10 @@ fn octave_errors(class: Iso8608Class, speed: f64, seconds: f64, seed: u64) -> Ve
     let segments = (n - segment) / (segment / 2) + 1;
     let psd = welch(&x, 1.0 / h, segment).unwrap();
     let f0 = 0.01 * speed;
-    let f_max = 0.5 / h;
+    let f_max = match method {
+        Iso8608Method::FilteredNoise => 0.5 / h,
+        Iso8608Method::Harmonic { upper_cutoff, .. } => (upper_cutoff * speed).min(0.5 / h),
+    };
     let mut bands = Vec::new();
     let mut start = 4.0 * f0;
     while 2.0 * start <= f_max / 4.0 {
@@ -45,9 +54,13 @@ fn octave_errors(class: Iso8608Class, speed: f64, seconds: f64, seed: u64) -> Ve
 }
 
 fn check(class: Iso8608Class, speed: f64, seed: u64) {
-    let bands = octave_errors(class, speed, 3000.0, seed);
-    assert!(bands.len() >= 8, "only {} octaves judged", bands.len());
-    eprintln!("class {class:?} {speed} m/s: {bands:.2?}");
+    check_method(class, speed, Iso8608Method::FilteredNoise, seed);
+}
+
+fn check_method(class: Iso8608Class, speed: f64, method: Iso8608Method, seed: u64) {
+    let bands = octave_errors(class, speed, method, 3000.0, seed);
+    assert!(bands.len() >= 7, "only {} octaves judged", bands.len());
+    eprintln!("class {class:?} {speed} m/s {method:?}: {bands:.2?}");
     for (f, db) in &bands {
         assert!(
             db.abs() <= 1.5,
@@ -74,4 +87,27 @@ fn class_b_at_10_m_s() {
 #[test]
 fn class_d_at_10_m_s() {
     check(Iso8608Class::D, 10.0, 4);
+}
+
+const HARMONIC: Iso8608Method = Iso8608Method::Harmonic {
+    upper_cutoff: 100.0,
+    harmonics: 400,
+};
+
+#[test]
+fn harmonic_class_b_at_1_m_s() {
+    check_method(Iso8608Class::B, 1.0, HARMONIC, 5);
+}
+
+#[test]
+fn harmonic_class_d_at_10_m_s() {
+    check_method(
+        Iso8608Class::D,
+        10.0,
+        Iso8608Method::Harmonic {
+            upper_cutoff: 40.0,
+            harmonics: 400,
+        },
+        6,
+    );
 }

@@ -333,12 +333,13 @@ fn road(s: &Section, base_dir: &Path) -> Result<RoadSpec> {
                 roughness,
                 speed: s.required("speed", D::VELOCITY)?,
                 lower_cutoff: s.or("lower_cutoff", D::SPATIAL_FREQUENCY, 0.01)?,
-                method: s
-                    .choice(
-                        "method",
-                        &[("filtered-noise", Iso8608Method::FilteredNoise), ("harmonic", Iso8608Method::Harmonic)],
-                    )?
-                    .unwrap_or(Iso8608Method::FilteredNoise),
+                method: match s.choice("method", &[("filtered-noise", false), ("harmonic", true)])? {
+                    Some(true) => Iso8608Method::Harmonic {
+                        upper_cutoff: s.or("upper_cutoff", D::SPATIAL_FREQUENCY, 10.0)?,
+                        harmonics: s.count("harmonics")?.unwrap_or(200) as usize,
+                    },
+                    _ => Iso8608Method::FilteredNoise,
+                },
             }
         }
         "white-noise" => RoadSpec::WhiteNoise(BandLimitedWhiteNoise {
@@ -385,8 +386,15 @@ fn road(s: &Section, base_dir: &Path) -> Result<RoadSpec> {
             })
         }
     };
-    s.finish(&format!(
-        "keys that do not belong to road.kind = \"{kind}\" are errors"
-    ))?;
+    let what = match &spec {
+        RoadSpec::Iso8608 {
+            method: Iso8608Method::FilteredNoise,
+            ..
+        } => {
+            format!("road.kind = \"{kind}\" with road.method = \"filtered-noise\"")
+        }
+        _ => format!("road.kind = \"{kind}\""),
+    };
+    s.finish(&format!("keys that do not belong to {what} are errors"))?;
     Ok(spec)
 }

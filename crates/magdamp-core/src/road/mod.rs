@@ -5,11 +5,13 @@
 //! the seeded sample stream for one run.
 
 mod events;
+mod harmonic;
 pub mod iso8608;
 mod series;
 mod white_noise;
 
 pub use events::{Bump, SineWave, Step, Trapezoid};
+pub use harmonic::HarmonicRoad;
 pub use iso8608::{FilteredNoise, Iso8608Class};
 pub use series::RecordedSeries;
 pub use white_noise::BandLimitedWhiteNoise;
@@ -26,12 +28,17 @@ pub trait Excitation {
 }
 
 /// How an ISO 8608 road is generated.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Iso8608Method {
     /// Filtered white noise (eq. 16, corrected), MODEL.md §6 method 1.
     FilteredNoise,
-    /// Harmonic superposition, MODEL.md §6 method 2 (not built yet).
-    Harmonic,
+    /// Harmonic superposition, MODEL.md §6 method 2, over `[lower_cutoff, upper_cutoff]`.
+    Harmonic {
+        /// Upper spatial frequency `n_high`, 1/m.
+        upper_cutoff: f64,
+        /// Number of harmonics.
+        harmonics: usize,
+    },
 }
 
 /// A road description, SI units.
@@ -72,6 +79,8 @@ pub enum RoadSpec {
 pub enum RoadGenerator {
     /// See [`FilteredNoise`].
     FilteredNoise(FilteredNoise),
+    /// See [`HarmonicRoad`].
+    Harmonic(HarmonicRoad),
     /// See [`white_noise::WhiteNoiseStream`].
     WhiteNoise(white_noise::WhiteNoiseStream),
     /// A deterministic function of time.
@@ -100,12 +109,25 @@ impl RoadSpec {
                 positive("road.roughness", *roughness)?;
                 positive("road.speed", *speed)?;
                 positive("road.lower_cutoff", *lower_cutoff)?;
-                if *method == Iso8608Method::Harmonic {
-                    return Err(crate::ModelError::OutOfRange {
-                        key: "road.method",
-                        value: f64::NAN,
-                        requirement: "\"harmonic\" is not available yet; use \"filtered-noise\"",
-                    });
+                if let Iso8608Method::Harmonic {
+                    upper_cutoff,
+                    harmonics,
+                } = method
+                {
+                    if !(*upper_cutoff > *lower_cutoff) || !upper_cutoff.is_finite() {
+                        return Err(crate::ModelError::OutOfRange {
+                            key: "road.upper_cutoff",
+                            value: *upper_cutoff,
+                            requirement: "must be finite and above road.lower_cutoff",
+                        });
+                    }
+                    if !(1..=100_000).contains(harmonics) {
+                        return Err(crate::ModelError::OutOfRange {
+                            key: "road.harmonics",
+                            value: *harmonics as f64,
+                            requirement: "must be between 1 and 100000",
+                        });
+                    }
                 }
                 Ok(())
             }
@@ -168,6 +190,7 @@ impl Excitation for RoadGenerator {
         match self {
             RoadGenerator::FilteredNoise(f) => f.next_sample(),
             RoadGenerator::WhiteNoise(w) => w.next_sample(),
+            RoadGenerator::Harmonic(r) => r.next_sample(),
             RoadGenerator::Deterministic { spec, step, k } => {
                 let t = *k as f64 * *step;
                 *k += 1;
