@@ -74,7 +74,7 @@ impl QuarterCar {
         let z0 = self.magnet.static_gap;
         for current in [-limit, 0.0, limit] {
             let k = self.magnet.tangent_stiffness(spring, z0, current);
-            if !(k > 0.0) {
+            if k.is_nan() || k <= 0.0 {
                 return Err(ModelError::StaticallyUnstable {
                     gap_m: z0,
                     current_a: current,

@@ -143,7 +143,7 @@ impl Sensors {
         if self.delay.is_empty() {
             // During the first `latency` ticks the controller sees the first sample.
             self.delay
-                .extend(std::iter::repeat(sample).take(self.config.latency_ticks));
+                .extend(std::iter::repeat_n(sample, self.config.latency_ticks));
         }
         self.delay.push_back(sample);
         let [body_disp, wheel_disp, road, body_acc] = self.delay.pop_front().unwrap_or(sample);

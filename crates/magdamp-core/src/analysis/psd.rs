@@ -78,7 +78,7 @@ pub fn welch(x: &[f64], fs: f64, segment: usize) -> Result<Psd, PsdError> {
         .enumerate()
         .map(|(j, s)| {
             // One-sided: double every bin but DC and (for even n) Nyquist.
-            let fold = if j == 0 || (n % 2 == 0 && j == bins - 1) {
+            let fold = if j == 0 || (n.is_multiple_of(2) && j == bins - 1) {
                 1.0
             } else {
                 2.0

@@ -73,7 +73,7 @@ impl PidController {
         config.validate()?;
         let min = config.output_min.unwrap_or(range.0);
         let max = config.output_max.unwrap_or(range.1);
-        if !(min < max) {
+        if min.is_nan() || max.is_nan() || min >= max {
             return Err(ModelError::OutOfRange {
                 key: "controller.output_max",
                 value: max,

@@ -72,7 +72,7 @@ impl HarmonicRoad {
 
 impl Excitation for HarmonicRoad {
     fn next_sample(&mut self) -> f64 {
-        if self.k % RESYNC == 0 {
+        if self.k.is_multiple_of(RESYNC) {
             let t = self.k as f64 * self.step;
             for j in 0..self.omega.len() {
                 let angle = self.omega[j] * t + self.phase[j];

@@ -14,7 +14,7 @@ pub use events::{Bump, SineWave, Step, Trapezoid};
 pub use harmonic::HarmonicRoad;
 pub use iso8608::{FilteredNoise, Iso8608Class};
 pub use series::RecordedSeries;
-pub use white_noise::BandLimitedWhiteNoise;
+pub use white_noise::{BandLimitedWhiteNoise, WhiteNoiseStream};
 
 use crate::error::{positive, Result};
 use rand::SeedableRng;
@@ -81,8 +81,8 @@ pub enum RoadGenerator {
     FilteredNoise(FilteredNoise),
     /// See [`HarmonicRoad`].
     Harmonic(HarmonicRoad),
-    /// See [`white_noise::WhiteNoiseStream`].
-    WhiteNoise(white_noise::WhiteNoiseStream),
+    /// See [`WhiteNoiseStream`].
+    WhiteNoise(WhiteNoiseStream),
     /// A deterministic function of time.
     Deterministic {
         /// The road.
@@ -114,7 +114,7 @@ impl RoadSpec {
                     harmonics,
                 } = method
                 {
-                    if !(*upper_cutoff > *lower_cutoff) || !upper_cutoff.is_finite() {
+                    if !upper_cutoff.is_finite() || *upper_cutoff <= *lower_cutoff {
                         return Err(crate::ModelError::OutOfRange {
                             key: "road.upper_cutoff",
                             value: *upper_cutoff,
