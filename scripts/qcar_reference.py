@@ -384,8 +384,29 @@ def _num(table: dict, section: str, key: str, default: float | None = None) -> f
     return float(v)
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read a scenario TOML written in bare SI numbers (the subset the cross-check uses)."""
+def held_road(holds: np.ndarray, sample_time: float, step: float, n_steps: int) -> np.ndarray:
+    """A held (zero-order) sequence on the step grid: x_t(k h) = holds[floor(k h / T_s)].
+
+    MODEL.md sections 6 and 13 (band-limited white noise): hold ``j`` starts at ``t = j T_s``; a
+    grid time exactly on a hold start belongs to the new hold. Computed with integers (T_s is a
+    whole number of steps), so no rounding decides a boundary. Between grid points the road is
+    linearly interpolated like every road, so it ramps over the step that ends at each hold start.
+    """
+    per_hold = whole_multiple(sample_time, step, "road.sample_time")
+    idx = np.arange(n_steps + 1) // per_hold
+    if idx[-1] >= len(holds):
+        raise ScenarioError(f"road: {len(holds)} held values do not cover {n_steps} steps of {step} s")
+    return np.asarray(holds, dtype=float)[idx]
+
+
+def load_scenario(path: str | Path, holds: np.ndarray | None = None) -> Scenario:
+    """Read a scenario TOML written in bare SI numbers (the subset the cross-check uses).
+
+    A ``white-noise`` road is random (magdamp's own seeded generator, which this reference does
+    not reproduce): pass its held values as ``holds`` (one per ``road.sample_time``, from ``t = 0``,
+    after gain and clip), e.g. read back from magdamp's ``road_m`` column. A low-pass ``cutoff``
+    is not supported (the road would not be held any more).
+    """
     path = Path(path)
     with open(path, "rb") as fh:
         doc = tomllib.load(fh)
@@ -477,6 +498,12 @@ def load_scenario(path: str | Path) -> Scenario:
         if not rpath.is_absolute():
             rpath = path.parent / rpath
         road = file_road(rpath, road_t["time_column"], road_t["displacement_column"], grid)
+    elif rkind == "white-noise":
+        if "cutoff" in road_t:
+            raise ScenarioError("road.cutoff: the low-pass white-noise road is not supported by the Python reference")
+        if holds is None:
+            raise ScenarioError("road.kind: 'white-noise' is random; pass its held values (holds=...)")
+        road = held_road(holds, _num(road_t, "road", "sample_time"), step, n_steps)
     else:
         raise ScenarioError(f"road.kind: {rkind!r} is not supported by the Python reference")
 
@@ -512,9 +539,11 @@ def simulate(scn: Scenario, integrator: str = "scipy", method: str = "DOP853", r
     ``integrator="scipy"`` integrates with ``solve_ivp(method, rtol, atol)`` piece by piece with
     the command held between control ticks. ``segments="road"`` also restarts the solver at every
     step-grid point, where the piecewise-linear road has a kink, so that each piece is smooth
-    (exact to the tolerance); ``segments="control"`` restarts only at control ticks and output
-    times and leaves the kinks to the error control. ``integrator="rk4"`` uses magdamp's own
-    fixed-step RK4 instead (a diagnostic).
+    (exact to the tolerance); ``segments="kinks"`` does the same but restarts only at the grid
+    points where the road's slope really changes (a held road: at both ends of the one-step ramp
+    into each hold), which is as exact and far faster for held roads; ``segments="control"``
+    restarts only at control ticks and output times and leaves the kinks to the error control.
+    ``integrator="rk4"`` uses magdamp's own fixed-step RK4 instead (a diagnostic).
     """
     plant, h, road = scn.plant, scn.step, scn.road
     n = scn.n_steps
@@ -545,6 +574,12 @@ def simulate(scn: Scenario, integrator: str = "scipy", method: str = "DOP853", r
             return plant.derivative(s.tolist(), float(np.interp(t, tg, rg)), cmd_)
         return f
 
+    if segments == "kinks":
+        # grid points where the slope of the piecewise-linear road changes (exact comparison:
+        # on a held stretch the differences are exactly zero)
+        d = np.diff(road)
+        kinks = np.flatnonzero(d[1:] != d[:-1]) + 1
+
     def advance(k0: int, k1: int) -> None:
         nonlocal y
         if integrator == "rk4":
@@ -556,6 +591,18 @@ def simulate(scn: Scenario, integrator: str = "scipy", method: str = "DOP853", r
                 t0 = k * h
                 r0, r1 = float(road[k]), float(road[k + 1])
                 sol = solve_ivp(rhs_linear_road(t0, r0, (r1 - r0) / h, cmd), (t0, t0 + h), y,
+                                method=method, rtol=rtol, atol=atol)
+                if not sol.success:
+                    raise RuntimeError(f"solve_ivp failed at t = {t0} s: {sol.message}")
+                y = sol.y[:, -1].tolist()
+        elif segments == "kinks":
+            # the kinks strictly inside (k0, k1): each piece between them has a linear road
+            lo, hi = np.searchsorted(kinks, k0, side="right"), np.searchsorted(kinks, k1, side="left")
+            bounds = [k0, *kinks[lo:hi].tolist(), k1]
+            for a, b in zip(bounds[:-1], bounds[1:]):
+                t0, t1 = a * h, b * h
+                r0, r1 = float(road[a]), float(road[b])
+                sol = solve_ivp(rhs_linear_road(t0, r0, (r1 - r0) / (t1 - t0), cmd), (t0, t1), y,
                                 method=method, rtol=rtol, atol=atol)
                 if not sol.success:
                     raise RuntimeError(f"solve_ivp failed at t = {t0} s: {sol.message}")

@@ -20,7 +20,7 @@ fn windowed(
     let _ = writeln!(out, "\n{title}");
     let _ = writeln!(
         out,
-        "{:<11} {:<7} {:>16} {:>16} {:>16} {:>12}",
+        "{:<11} {:<7} {:>18} {:>20} {:>19} {:>11}",
         "Times (s)",
         "Values",
         format!("Passive ({unit})"),
@@ -28,7 +28,7 @@ fn windowed(
         format!("Difference ({unit})"),
         "Reduction"
     );
-    let _ = writeln!(out, "{}", "-".repeat(83));
+    let _ = writeln!(out, "{}", "-".repeat(91));
     for (p, s) in c.passive.windows.iter().zip(&c.controlled.windows) {
         let (pw, sw) = (pick(p), pick(s));
         let span = format!("{}–{}", trim(p.start_s), trim(p.end_s));
@@ -42,7 +42,7 @@ fn windowed(
         {
             let _ = writeln!(
                 out,
-                "{:<11} {:<7} {:>16.5} {:>16.5} {:>16.5} {:>12}",
+                "{:<11} {:<7} {:>18.5} {:>20.5} {:>19.5} {:>11}",
                 if i == 0 { span.as_str() } else { "" },
                 label,
                 pv * scale,
@@ -95,7 +95,7 @@ pub fn render(scenario: &Scenario, c: &Comparison) -> String {
     let _ = writeln!(out, "\nWhole run");
     let _ = writeln!(
         out,
-        "{:<24} {:>14} {:>14} {:>12} {:>14}",
+        "{:<32} {:>12} {:>12} {:>11} {:>20}",
         "", "Passive", "Semi-active", "RMS red.", "Peak-to-valley red."
     );
     let (p, s, r) = (
@@ -132,7 +132,7 @@ pub fn render(scenario: &Scenario, c: &Comparison) -> String {
     for (label, pv, sv, red) in rows {
         let _ = writeln!(
             out,
-            "{:<24} {:>14.5} {:>14.5} {:>12} {:>14}",
+            "{:<32} {:>12.5} {:>12.5} {:>11} {:>20}",
             format!("{label} RMS"),
             pv,
             sv,
