@@ -9,7 +9,8 @@ What is here:
 * the model parameters (:class:`QuarterCar`, :class:`MagnetCircuit`,
   :class:`Coil`, :class:`Driver`) and the forces of MODEL.md section 1-4;
 * the discrete PID of MODEL.md section 8 (:class:`PidController`);
-* road inputs sampled on the step grid (MODEL.md section 13);
+* road inputs sampled on the step grid (MODEL.md section 13), including a held (band-limited
+  white-noise) road rebuilt from given hold values (:func:`held_road`);
 * a scenario reader for TOML files written in *bare SI numbers* (no unit
   strings: this reference has no unit parser on purpose);
 * :func:`simulate`, the simulation loop of MODEL.md section 9, integrating the

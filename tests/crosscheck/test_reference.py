@@ -3,7 +3,9 @@
 The cross-check is only worth something if the reference itself is right, so it is tested
 here without magdamp: the linear quarter car against its matrix-exponential solution, the RL
 coil against its exponential, the magnet's derivatives against finite differences, the PID
-against hand-computed ticks, and the reference's RK4 against its solve_ivp solution.
+against hand-computed ticks, and the reference's RK4 against its solve_ivp solution. Also the
+pieces the ``paper`` case adds: the held white-noise road on the grid, the restart-at-kinks
+integration against the restart-at-every-grid-point one, the metric windows and the reductions.
 
 Runs under pytest, or on its own:  python3 tests/crosscheck/test_reference.py
 """
@@ -16,6 +18,7 @@ import numpy as np
 from scipy.linalg import expm
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
+import crosscheck_paper as cp  # noqa: E402
 import qcar_reference as q  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -130,6 +133,50 @@ def test_rk4_agrees_with_solve_ivp_on_the_crosscheck_scenarios():
             rms = math.sqrt(np.mean(b[:, j] ** 2))
             err = math.sqrt(np.mean((a[:, j] - b[:, j]) ** 2))
             assert err <= (1e-5 * rms if rms >= 1e-12 else 1e-12), (name, col, err, rms)
+
+
+def test_held_road_on_the_grid():
+    """White-noise semantics (MODEL.md sections 6, 13): a grid time on a hold start is in the new hold."""
+    road = q.held_road(np.array([1.0, 2.0, 3.0]), sample_time=1e-2, step=1e-4, n_steps=200)
+    assert road.shape == (201,)
+    assert np.all(road[:100] == 1.0) and np.all(road[100:200] == 2.0) and road[200] == 3.0
+
+
+def test_kink_segments_match_grid_segments_on_a_held_road():
+    """Restarting solve_ivp only where the held road has a kink is as exact as at every grid point."""
+    holds = np.random.default_rng(3).normal(0.0, 3e-3, 1001)  # 10 s of 10-ms holds
+    scn = q.load_scenario(HERE / "paper_si.toml", holds=holds)
+    scn.duration = 0.1
+    scn.road = scn.road[: scn.n_steps + 1]
+    a, b = q.simulate(scn, segments="kinks"), q.simulate(scn, segments="road")
+    for j, col in enumerate(q.COLUMNS):
+        rms = math.sqrt(np.mean(b[:, j] ** 2))
+        err = math.sqrt(np.mean((a[:, j] - b[:, j]) ** 2))
+        assert err <= (1e-9 * rms if rms >= 1e-12 else 1e-12), (col, err, rms)
+
+
+def test_windows_half_open_last_closed():
+    """Windows [start, end) over the recorded rows, the last one closed (MODEL.md section 10)."""
+    for duration, peaks in ((5.0, [1.0, 3.0, 5.0]), (4.0, [1.0, 4.0])):
+        n = int(duration) + 1
+        rows = np.zeros((n, len(q.COLUMNS)))
+        rows[:, 0] = np.arange(n)
+        rows[:, q.COLUMNS.index("body_disp_m")] = np.arange(n)
+        doc = {"simulation": {"output_step": 1.0, "duration": duration, "window": 2.0}, "coil": {"resistance": 1.0}}
+        s = cp.summary_from_rows(rows, doc)
+        assert [w["body_disp_m"]["peak"] for w in s["windows"]] == peaks
+        assert [w["body_disp_m"]["trough"] for w in s["windows"]] == [0.0, 2.0, 4.0][: len(peaks)]
+        assert s["windows"][-1]["end_s"] == duration
+
+
+def test_reduction_percent():
+    """100 (|passive| - |controlled|) / |passive|, also for troughs (negative values)."""
+    p = {"whole": {k: {s: -2.0 if s == "trough" else 2.0 for s in cp.WHOLE_STATS} for k in cp.WHOLE_SIGNALS},
+         "windows": []}
+    c = {"whole": {k: {s: -1.5 if s == "trough" else 1.5 for s in cp.WHOLE_STATS} for k in cp.WHOLE_SIGNALS},
+         "windows": []}
+    r = cp.reductions(p, c)
+    assert all(v == 25.0 for sig in r["whole"].values() for v in sig.values())
 
 
 if __name__ == "__main__":
