@@ -12,18 +12,24 @@ fn run(s: &Scenario) -> Vec<Row> {
     series.rows
 }
 
-#[test]
-fn voltage_driver_stops_pushing_at_the_current_limit() {
+/// The paper car on a flat road, its driver in `mode` (24 V, `max_current`, 200 N) held at
+/// `command` for `duration` seconds.
+fn held_command(mode: DriveMode, max_current: f64, command: f64, duration: f64) -> Vec<Row> {
     let mut car = common::paper_car();
     car.driver = Driver {
-        mode: DriveMode::Voltage,
+        mode,
         max_voltage: 24.0,
-        max_current: 0.1,
-        max_force: 0.0,
+        max_current,
+        max_force: 200.0,
     };
-    let mut s = common::sine_scenario(car, 0.0, 1.0, 0.2);
-    s.controller = ControllerSpec::Constant { value: 24.0 };
-    let rows = run(&s);
+    let mut s = common::sine_scenario(car, 0.0, 1.0, duration);
+    s.controller = ControllerSpec::Constant { value: command };
+    run(&s)
+}
+
+#[test]
+fn voltage_driver_stops_pushing_at_the_current_limit() {
+    let rows = held_command(DriveMode::Voltage, 0.1, 24.0, 0.2);
     let last = rows.last().unwrap();
     // Unlimited, 24 V / 95 Ω = 0.253 A; the driver holds it at I_max = 0.1 A (RK4 overshoot of
     // one step at most: di = (24 − 9.5) V / 0.1 H · 0.1 ms = 0.0145 A).
@@ -42,16 +48,7 @@ fn voltage_driver_stops_pushing_at_the_current_limit() {
 
 #[test]
 fn coil_current_rises_with_its_time_constant() {
-    let mut car = common::paper_car();
-    car.driver = Driver {
-        mode: DriveMode::Voltage,
-        max_voltage: 24.0,
-        max_current: 10.0,
-        max_force: 0.0,
-    };
-    let mut s = common::sine_scenario(car, 0.0, 1.0, 0.01);
-    s.controller = ControllerSpec::Constant { value: 19.0 };
-    let rows = run(&s);
+    let rows = held_command(DriveMode::Voltage, 10.0, 19.0, 0.01);
     let tau = 0.1 / 95.0;
     // RK4 on di/dt = (U − R i)/L with h/τ = 0.095: local error (h/τ)^5/120 ≈ 6e-8 of 0.2 A.
     for r in &rows {
@@ -130,16 +127,9 @@ fn compression_stop_engages_and_holds_the_magnet_force() {
 
 #[test]
 fn constant_force_gives_the_static_deflection() {
-    let mut car = common::paper_car();
-    car.driver = Driver {
-        mode: DriveMode::Force,
-        max_voltage: 24.0,
-        max_current: 10.0,
-        max_force: 200.0,
-    };
-    let mut s = common::sine_scenario(car, 0.0, 1.0, 40.0);
-    s.controller = ControllerSpec::Constant { value: 100.0 };
-    let last = *run(&s).last().unwrap();
+    let last = *held_command(DriveMode::Force, 10.0, 100.0, 40.0)
+        .last()
+        .unwrap();
     // Force mode has no magnet: δ = F / k_s, the wheel back at the road (tyre unloaded on average).
     assert!(
         (last.deflection_m - 100.0 / 9000.0).abs() < 1e-9,
@@ -153,9 +143,9 @@ fn constant_force_gives_the_static_deflection() {
 #[test]
 fn constant_current_shifts_the_static_point_by_the_force_change() {
     let car = common::paper_car();
-    let mut s = common::sine_scenario(car.clone(), 0.0, 1.0, 40.0);
-    s.controller = ControllerSpec::Constant { value: -0.25 };
-    let last = *run(&s).last().unwrap();
+    let last = *held_command(DriveMode::Current, 10.0, -0.25, 40.0)
+        .last()
+        .unwrap();
     // Equilibrium: k_s δ = F_act(δ) = −(F_m(z0 + δ, i) − F_m(z0, 0)), solved by Newton.
     let m = &car.magnet;
     let f0 = m.force(m.static_gap, 0.0);
