@@ -112,7 +112,7 @@ fn run_into(scenario: &Scenario, dir: &Path) -> Result<(Summary, usize)> {
         .with_context(|| format!("scenario \"{}\"", scenario.name))?;
     let rows = recorder.rows();
     recorder.finish()?;
-    output::write_summary(&json, &summary)?;
+    output::write_json(&json, &summary)?;
     Ok((summary, rows))
 }
 
@@ -146,7 +146,7 @@ fn compare(scenario: &str, out: &Path) -> Result<()> {
         let (p_summary, _) = run_into(&passive, &passive_dir).context("passive run")?;
         let (c_summary, _) = run_into(&controlled, &controlled_dir).context("controlled run")?;
         let comparison = Comparison::new(p_summary, c_summary);
-        output::write_comparison(&comparison_path, &comparison)?;
+        output::write_json(&comparison_path, &comparison)?;
         anyhow::Ok(comparison)
     })();
     // If the controlled run fails, the passive results alone must not stay behind.

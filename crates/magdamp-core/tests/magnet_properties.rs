@@ -23,14 +23,21 @@ fn model() -> impl Strategy<Value = MagnetModel> {
     prop_oneof![Just(MagnetModel::Hybrid), Just(MagnetModel::Electromagnet)]
 }
 
+/// A random magnet (hybrid or pure electromagnet) and operating point: (magnet, gap m, current A).
+fn case() -> impl Strategy<Value = (MagnetCircuit, f64, f64)> {
+    (
+        model(),
+        10.0..5000.0f64,
+        0.5..10.0f64,
+        2.0..30.0f64,
+        -2.0..2.0f64,
+    )
+        .prop_map(|(m, turns, core, z_mm, i)| (magnet(m, turns, core, 15.0), z_mm * 1e-3, i))
+}
+
 proptest! {
     #[test]
-    fn dforce_dz_matches_central_difference(
-        m in model(), turns in 10.0..5000.0f64, core in 0.5..10.0f64,
-        z_mm in 2.0..30.0f64, i in -2.0..2.0f64,
-    ) {
-        let mag = magnet(m, turns, core, 15.0);
-        let z = z_mm * 1e-3;
+    fn dforce_dz_matches_central_difference((mag, z, i) in case()) {
         let dz = 1e-7;
         let fd = (mag.force(z + dz, i) - mag.force(z - dz, i)) / (2.0 * dz);
         let an = mag.dforce_dz(z, i);
@@ -38,12 +45,7 @@ proptest! {
     }
 
     #[test]
-    fn dforce_di_matches_central_difference(
-        m in model(), turns in 10.0..5000.0f64, core in 0.5..10.0f64,
-        z_mm in 2.0..30.0f64, i in -2.0..2.0f64,
-    ) {
-        let mag = magnet(m, turns, core, 15.0);
-        let z = z_mm * 1e-3;
+    fn dforce_di_matches_central_difference((mag, z, i) in case()) {
         let di = 1e-6;
         let fd = (mag.force(z, i + di) - mag.force(z, i - di)) / (2.0 * di);
         let an = mag.dforce_di(z, i);
@@ -52,14 +54,9 @@ proptest! {
     }
 
     #[test]
-    fn inverse_gives_back_the_force(
-        m in model(), turns in 10.0..5000.0f64, core in 0.5..10.0f64,
-        z_mm in 2.0..30.0f64, i in -2.0..2.0f64,
-    ) {
-        let mag = magnet(m, turns, core, 15.0);
-        let z = z_mm * 1e-3;
+    fn inverse_gives_back_the_force((mag, z, i) in case()) {
         // Stay on the PM's branch: N i + H_c d_m keeps its sign (H_c d_m < 0 for the hybrid).
-        let i = if m == MagnetModel::Hybrid { i.min(0.99 * 4551.8 / turns) } else { i.abs() };
+        let i = if mag.model == MagnetModel::Hybrid { i.min(0.99 * 4551.8 / mag.turns) } else { i.abs() };
         let f = mag.force(z, i);
         let back = mag.current_for_force(f, z).unwrap();
         prop_assert!((back - i).abs() <= 1e-9 * (1.0 + i.abs()), "i {} back {}", i, back);

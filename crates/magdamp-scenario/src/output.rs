@@ -3,7 +3,7 @@
 //! so a file that exists is complete.
 
 use crate::error::{Result, ScenarioError};
-use magdamp_core::{Comparison, Observer, Row, Summary};
+use magdamp_core::{Observer, Row};
 use serde::Serialize;
 use std::fs;
 use std::io::Write;
@@ -194,20 +194,10 @@ impl Drop for CsvRecorder {
     }
 }
 
-/// Writes any serialisable value as pretty JSON.
+/// Writes any serialisable value as pretty JSON (`summary.json`, `comparison.json`).
 pub fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
     write_atomic(path, |out| {
         serde_json::to_writer_pretty(&mut *out, value)?;
         out.write_all(b"\n")
     })
-}
-
-/// Writes `summary.json`.
-pub fn write_summary(path: &Path, summary: &Summary) -> Result<()> {
-    write_json(path, summary)
-}
-
-/// Writes `comparison.json`.
-pub fn write_comparison(path: &Path, comparison: &Comparison) -> Result<()> {
-    write_json(path, comparison)
 }
