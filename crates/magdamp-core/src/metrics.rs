@@ -1,6 +1,7 @@
 //! Metrics (MODEL.md §10): whole-run and windowed statistics, power, and the comparison against
 //! passive. Accumulated row by row, so a run needs no stored time series.
 
+use crate::analysis::iso2631::{Comfort, ComfortAccumulator};
 use crate::sim::Row;
 use serde::{Deserialize, Serialize};
 
@@ -78,6 +79,10 @@ pub struct Summary {
     pub windows: Vec<Window>,
     /// Mean powers.
     pub power_w: Power,
+    /// ISO 2631-1 comfort of the body acceleration (Wk-weighted RMS, VDV); `None` when the
+    /// output rate is below [`crate::analysis::iso2631::MIN_SAMPLE_RATE`].
+    #[serde(default)]
+    pub comfort: Option<Comfort>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -148,6 +153,7 @@ pub struct MetricsAccumulator {
     power: f64,
     loss: f64,
     resistance: f64,
+    comfort: Option<ComfortAccumulator>,
 }
 
 impl MetricsAccumulator {
@@ -168,6 +174,7 @@ impl MetricsAccumulator {
             power: 0.0,
             loss: 0.0,
             resistance,
+            comfort: ComfortAccumulator::new(output_step),
         }
     }
 
@@ -187,6 +194,9 @@ impl MetricsAccumulator {
         self.windows[w][1].add(r.body_acc_m_s2);
         self.power += r.coil_voltage_v * r.coil_current_a;
         self.loss += r.coil_current_a * r.coil_current_a * self.resistance;
+        if let Some(c) = &mut self.comfort {
+            c.add(r.body_acc_m_s2);
+        }
         self.row += 1;
     }
 
@@ -219,6 +229,7 @@ impl MetricsAccumulator {
                 mean_electrical: self.power / n,
                 mean_coil_loss: self.loss / n,
             },
+            comfort: self.comfort.as_ref().map(ComfortAccumulator::comfort),
         }
     }
 }
@@ -290,6 +301,18 @@ pub struct Reduction {
     pub whole: WholeReduction,
     /// Per window.
     pub windows: Vec<WindowReductions>,
+    /// Of the ISO 2631-1 comfort metrics, when both runs have them.
+    #[serde(default)]
+    pub comfort: Option<ComfortReduction>,
+}
+
+/// Reductions of the ISO 2631-1 comfort metrics.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ComfortReduction {
+    /// Of the Wk-weighted RMS acceleration, %.
+    pub wk_rms_m_s2: Option<f64>,
+    /// Of the vibration dose value, %.
+    pub vdv_m_s1_75: Option<f64>,
 }
 
 /// `comparison.json`: a controlled run against its passive twin.
@@ -341,10 +364,21 @@ impl Comparison {
                 body_acc_m_s2: window_reduction(&p.body_acc_m_s2, &c.body_acc_m_s2),
             })
             .collect();
+        let comfort = passive
+            .comfort
+            .zip(controlled.comfort)
+            .map(|(p, c)| ComfortReduction {
+                wk_rms_m_s2: reduction_percent(p.wk_rms_m_s2, c.wk_rms_m_s2),
+                vdv_m_s1_75: reduction_percent(p.vdv_m_s1_75, c.vdv_m_s1_75),
+            });
         Comparison {
             passive,
             controlled,
-            reduction_percent: Reduction { whole, windows },
+            reduction_percent: Reduction {
+                whole,
+                windows,
+                comfort,
+            },
         }
     }
 }
