@@ -1,0 +1,8 @@
+//! # magdamp-report
+//!
+//! Figures and reports on top of the magdamp core: [`plot`] draws publication figures (SVG + PNG,
+//! plotters, an embedded font), [`paper`] reruns the paper's studies and writes
+//! `report.html` / `report.md`.
+#![warn(missing_docs)]
+
+pub mod plot;
