@@ -636,12 +636,13 @@ def simulate(scn: Scenario, integrator: str = "scipy", method: str = "DOP853", r
 
 
 def read_timeseries(path: str | Path) -> np.ndarray:
-    """Read a magdamp ``timeseries.csv``; checks the header is exactly SCENARIO.md's."""
+    """Read a magdamp ``timeseries.csv``; checks the header starts with SCENARIO.md's columns
+    (magdamp may append more, e.g. ``force_wanted_n``) and returns those columns only."""
     with open(path, newline="") as fh:
         header = fh.readline().strip().split(",")
-        if tuple(header) != COLUMNS:
-            raise ValueError(f"{path}: header {header} differs from SCENARIO.md's {list(COLUMNS)}")
+        if tuple(header[: len(COLUMNS)]) != COLUMNS:
+            raise ValueError(f"{path}: header {header} does not start with SCENARIO.md's {list(COLUMNS)}")
         data = np.loadtxt(fh, delimiter=",", ndmin=2)
-    if data.shape[1] != len(COLUMNS):
-        raise ValueError(f"{path}: {data.shape[1]} columns, expected {len(COLUMNS)}")
-    return data
+    if data.shape[1] != len(header):
+        raise ValueError(f"{path}: {data.shape[1]} columns, header has {len(header)}")
+    return data[:, : len(COLUMNS)]

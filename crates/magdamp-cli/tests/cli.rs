@@ -12,7 +12,7 @@ use tempfile::TempDir;
 const HEADER: &str =
     "t_s,road_m,body_disp_m,wheel_disp_m,body_vel_m_s,wheel_vel_m_s,body_acc_m_s2,\
 wheel_acc_m_s2,deflection_m,gap_m,coil_voltage_v,coil_current_a,magnet_force_n,actuator_force_n,\
-damper_force_n,tire_force_n";
+damper_force_n,tire_force_n,force_wanted_n,coil_force_n";
 
 /// Every file a `run` or a `compare` writes into its `--out` directory.
 const RESULT_FILES: [&str; 7] = [
@@ -737,11 +737,11 @@ fn run_paper_writes_timeseries_with_contract_header_and_all_rows() {
 
     let (header, rows) = read_timeseries(&out.join("timeseries.csv"));
     assert_eq!(header, HEADER, "timeseries.csv header");
-    assert_eq!(header.split(',').count(), 16);
+    assert_eq!(header.split(',').count(), 18);
     // duration / output_step + 1 = 10 s / 1 ms + 1.
     assert_eq!(rows.len(), 10_001, "data rows");
     for (i, row) in rows.iter().enumerate() {
-        assert_eq!(row.len(), 16, "row {i} has {} fields", row.len());
+        assert_eq!(row.len(), 18, "row {i} has {} fields", row.len());
         assert!(
             row.iter().all(|v| v.is_finite()),
             "row {i} holds a non-finite value"

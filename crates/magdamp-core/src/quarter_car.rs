@@ -316,6 +316,16 @@ impl Plant {
         }
     }
 
+    /// The coil's share of the actuator force in an evaluation, N on the body: `F_m(z, 0) −
+    /// F_m(z, i)` with a magnet, the actuator force in force mode, 0 without a magnet.
+    pub fn coil_force(&self, e: &Evaluation) -> f64 {
+        match self.mode {
+            DriveMode::Force => e.actuator_force,
+            _ if self.has_magnet => self.magnet.force(e.gap, 0.0) - e.magnet_force,
+            _ => 0.0,
+        }
+    }
+
     /// All forces and rates at `state` with road displacement `road` and command `command`.
     pub fn evaluate(&self, state: &State, road: f64, command: f64) -> Evaluation {
         self.evaluate_array(self.mode, &state.to_array(), road, command)

@@ -159,11 +159,17 @@ pub struct Row {
     pub actuator_force_n: f64,
     pub damper_force_n: f64,
     pub tire_force_n: f64,
+    /// The coil force a force law asked for (skyhook, groundhook, hybrid, LQR), N on the body;
+    /// 0 for controllers that command the driver directly.
+    pub force_wanted_n: f64,
+    /// The coil's share of the actuator force, `F_m(z, 0) − F_m(z, i)` (the force in force
+    /// mode), N on the body: what the actuator delivered of the wanted force.
+    pub coil_force_n: f64,
 }
 
 impl Row {
     /// The CSV header names, in column order.
-    pub const COLUMNS: [&'static str; 16] = [
+    pub const COLUMNS: [&'static str; 18] = [
         "t_s",
         "road_m",
         "body_disp_m",
@@ -180,10 +186,12 @@ impl Row {
         "actuator_force_n",
         "damper_force_n",
         "tire_force_n",
+        "force_wanted_n",
+        "coil_force_n",
     ];
 
     /// The values in column order.
-    pub fn values(&self) -> [f64; 16] {
+    pub fn values(&self) -> [f64; 18] {
         [
             self.t_s,
             self.road_m,
@@ -201,6 +209,8 @@ impl Row {
             self.actuator_force_n,
             self.damper_force_n,
             self.tire_force_n,
+            self.force_wanted_n,
+            self.coil_force_n,
         ]
     }
 }
@@ -243,6 +253,7 @@ pub struct Simulation {
     to_control: usize,
     to_output: usize,
     command: f64,
+    wanted: f64,
     road_now: f64,
     name: String,
     seed: u64,
@@ -256,14 +267,13 @@ impl Simulation {
         let s = &scenario.simulation;
         let qc = &scenario.quarter_car;
         let mut road = scenario.road.generator(s.step, s.duration, s.seed)?;
-        let range = qc.driver.command_range(&qc.coil);
         Ok(Simulation {
             plant: qc.plant(),
             state: State::default(),
             road_now: road.next_sample(),
             road,
             sensors: Sensors::new(scenario.sensors.clone(), scenario.control_period, s.seed),
-            controller: scenario.controller.build(scenario.control_period, range)?,
+            controller: scenario.controller.build_for(scenario.control_period, qc)?,
             metrics: MetricsAccumulator::new(
                 s.duration,
                 s.output_step,
@@ -276,6 +286,7 @@ impl Simulation {
             to_control: 0,
             to_output: 0,
             command: 0.0,
+            wanted: 0.0,
             name: scenario.name.clone(),
             seed: s.seed,
         })
@@ -319,6 +330,8 @@ impl Simulation {
             actuator_force_n: e.actuator_force + 0.0, // no "-0" in the CSV
             damper_force_n: e.damper_force,
             tire_force_n: e.tire_force,
+            force_wanted_n: self.wanted + 0.0,
+            coil_force_n: self.plant.coil_force(&e) + 0.0,
         }
     }
 
@@ -344,6 +357,7 @@ impl Simulation {
             self.to_control = self.timing.per_control;
             let m: Measurement = self.sensors.measure(&self.truth());
             self.command = self.controller.update(&m);
+            self.wanted = self.controller.wanted_force().unwrap_or(0.0);
             if !self.command.is_finite() {
                 return Err(ModelError::NonFinite {
                     time_s: self.time(),

@@ -35,7 +35,7 @@ fn noisy_pid_scenario(seed: u64) -> Scenario {
     s
 }
 
-fn bits(s: &Scenario) -> Vec<[u64; 16]> {
+fn bits(s: &Scenario) -> Vec<[u64; 18]> {
     let mut series = TimeSeries::default();
     simulate(s, &mut series).unwrap();
     series

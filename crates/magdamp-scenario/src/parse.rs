@@ -2,7 +2,9 @@
 
 use crate::error::{Result, ScenarioError};
 use crate::reader::Section;
-use magdamp_core::control::{ControllerSpec, PidConfig, PidMeasure};
+use magdamp_core::control::{
+    ControllerSpec, LqrConfig, PidConfig, PidMeasure, ScheduledConfig, SkyhookConfig,
+};
 use magdamp_core::road::{
     BandLimitedWhiteNoise, Bump, Iso8608Class, Iso8608Method, RoadSpec, SineWave, Step, Trapezoid,
 };
@@ -264,10 +266,25 @@ fn command_dimension(mode: DriveMode) -> D {
     }
 }
 
+/// The controller kinds, as a message lists them.
+const CONTROLLER_KINDS: &str =
+    "\"passive\", \"constant\", \"pid\", \"skyhook\", \"groundhook\", \"hybrid\", \"lqr\", \"scheduled\"";
+
+fn pid_measure(s: &Section) -> Result<PidMeasure> {
+    Ok(s.choice(
+        "measure",
+        &[
+            ("body_displacement", PidMeasure::BodyDisplacement),
+            ("deflection", PidMeasure::Deflection),
+        ],
+    )?
+    .unwrap_or(PidMeasure::BodyDisplacement))
+}
+
 fn controller(s: &Section, mode: DriveMode, step: f64) -> Result<(ControllerSpec, f64)> {
     let kind = s
         .string("kind")?
-        .ok_or_else(|| s.missing("kind", " (\"passive\", \"constant\" or \"pid\")"))?;
+        .ok_or_else(|| s.missing("kind", &format!(" ({})", CONTROLLER_KINDS)))?;
     let period = s.or("period", D::TIME, step)?;
     let out = command_dimension(mode);
     let spec = match kind {
@@ -278,15 +295,7 @@ fn controller(s: &Section, mode: DriveMode, step: f64) -> Result<(ControllerSpec
                 .ok_or_else(|| s.missing("value", &format!(" (in {})", mode.unit())))?,
         },
         "pid" => ControllerSpec::Pid(PidConfig {
-            measure: s
-                .choice(
-                    "measure",
-                    &[
-                        ("body_displacement", PidMeasure::BodyDisplacement),
-                        ("deflection", PidMeasure::Deflection),
-                    ],
-                )?
-                .unwrap_or(PidMeasure::BodyDisplacement),
+            measure: pid_measure(s)?,
             setpoint: s.or("setpoint", D::LENGTH, 0.0)?,
             kp: s.number("kp")?.unwrap_or(0.0),
             ki: s.number("ki")?.unwrap_or(0.0),
@@ -296,10 +305,41 @@ fn controller(s: &Section, mode: DriveMode, step: f64) -> Result<(ControllerSpec
             output_min: s.quantity("output_min", out)?,
             output_max: s.quantity("output_max", out)?,
         }),
+        "skyhook" => ControllerSpec::Skyhook(SkyhookConfig {
+            sky_damping: s.required("sky_damping", D::DAMPING)?,
+            ground_damping: 0.0,
+        }),
+        "groundhook" => ControllerSpec::Groundhook(SkyhookConfig {
+            sky_damping: 0.0,
+            ground_damping: s.required("ground_damping", D::DAMPING)?,
+        }),
+        "hybrid" => ControllerSpec::Hybrid(SkyhookConfig {
+            sky_damping: s.required("sky_damping", D::DAMPING)?,
+            ground_damping: s.required("ground_damping", D::DAMPING)?,
+        }),
+        "lqr" => ControllerSpec::Lqr(LqrConfig {
+            acceleration_scale: s.quantity("acceleration_scale", D::ACCELERATION)?,
+            deflection_scale: s.quantity("deflection_scale", D::LENGTH)?,
+            tire_load_scale: s.quantity("tire_load_scale", D::FORCE)?,
+            force_scale: s.required("force_scale", D::FORCE)?,
+        }),
+        "scheduled" => ControllerSpec::Scheduled(ScheduledConfig {
+            measure: pid_measure(s)?,
+            window: s.or("window", D::TIME, 1.0)?,
+            thresholds: s.quantities("thresholds", D::LENGTH)?.ok_or_else(|| {
+                s.missing("thresholds", " (amplitudes, e.g. [\"1 mm\", \"3 mm\"])")
+            })?,
+            levels: s.quantities("levels", out)?.ok_or_else(|| {
+                s.missing(
+                    "levels",
+                    &format!(" (one more than thresholds, in {})", mode.unit()),
+                )
+            })?,
+        }),
         other => {
             return Err(ScenarioError::BadValue {
                 key: s.key("kind"),
-                reason: format!("\"{other}\" is not one of \"passive\", \"constant\", \"pid\""),
+                reason: format!("\"{other}\" is not one of {CONTROLLER_KINDS}"),
             })
         }
     };

@@ -120,6 +120,29 @@ impl<'a> Section<'a> {
         Ok(Some(value))
     }
 
+    /// An array of quantities of dimension `dim`, in SI (each a bare number or `"value unit"`).
+    pub(crate) fn quantities(&self, key: &str, dim: Dimension) -> Result<Option<Vec<f64>>> {
+        let items = match self.get(key) {
+            None => return Ok(None),
+            Some(Value::Array(items)) => items,
+            Some(v) => {
+                return Err(self.wrong_type(key, &format!("an array of {}", dim.describe()), v))
+            }
+        };
+        let mut values = Vec::with_capacity(items.len());
+        for (i, item) in items.iter().enumerate() {
+            let mut one = Table::new();
+            one.insert(format!("{key}[{i}]"), item.clone());
+            let element = Section::new(&self.name, &one);
+            values.push(
+                element
+                    .quantity(&format!("{key}[{i}]"), dim)?
+                    .ok_or_else(|| self.missing(key, ""))?,
+            );
+        }
+        Ok(Some(values))
+    }
+
     /// A required quantity.
     pub(crate) fn required(&self, key: &str, dim: Dimension) -> Result<f64> {
         self.quantity(key, dim)?

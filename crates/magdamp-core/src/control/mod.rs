@@ -1,11 +1,20 @@
 //! Controllers (MODEL.md §8). A controller sees only [`Measurement`]s and returns the driver
 //! command (V, A or N by driver mode), held until the next control tick.
 
+pub mod force;
+pub mod lqr;
 mod pid;
+mod scheduled;
+mod skyhook;
 
+pub use force::ForceMapping;
+pub use lqr::{LqrConfig, LqrDesign, LqrLaw};
 pub use pid::{PidConfig, PidController, PidMeasure};
+pub use scheduled::{ScheduledConfig, ScheduledController};
+pub use skyhook::{ForceController, ForceLaw, SkyhookConfig};
 
-use crate::error::{finite, positive, Result};
+use crate::error::{finite, positive, ModelError, Result};
+use crate::quarter_car::QuarterCar;
 use crate::sensors::Measurement;
 
 /// A control law run once per control period.
@@ -15,6 +24,12 @@ pub trait Controller {
 
     /// Back to the state before the first tick.
     fn reset(&mut self) {}
+
+    /// The coil force the last tick asked for, N on the body, for laws that ask for a force
+    /// (recorded as `force_wanted_n`); `None` for laws that command the driver directly.
+    fn wanted_force(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// Coil off: command 0.
@@ -52,6 +67,16 @@ pub enum ControllerSpec {
     },
     /// [`PidController`].
     Pid(PidConfig),
+    /// Skyhook: [`SkyhookConfig`] with `ground_damping = 0`.
+    Skyhook(SkyhookConfig),
+    /// Groundhook: [`SkyhookConfig`] with `sky_damping = 0`.
+    Groundhook(SkyhookConfig),
+    /// The skyhook–groundhook blend.
+    Hybrid(SkyhookConfig),
+    /// LQR on the linear model.
+    Lqr(LqrConfig),
+    /// The paper's amplitude-scheduled constant command (Fig. 17).
+    Scheduled(ScheduledConfig),
 }
 
 impl ControllerSpec {
@@ -61,6 +86,11 @@ impl ControllerSpec {
             ControllerSpec::Passive => "passive",
             ControllerSpec::Constant { .. } => "constant",
             ControllerSpec::Pid(_) => "pid",
+            ControllerSpec::Skyhook(_) => "skyhook",
+            ControllerSpec::Groundhook(_) => "groundhook",
+            ControllerSpec::Hybrid(_) => "hybrid",
+            ControllerSpec::Lqr(_) => "lqr",
+            ControllerSpec::Scheduled(_) => "scheduled",
         }
     }
 
@@ -70,11 +100,46 @@ impl ControllerSpec {
             ControllerSpec::Passive => Ok(()),
             ControllerSpec::Constant { value } => finite("controller.value", *value),
             ControllerSpec::Pid(p) => p.validate(),
+            ControllerSpec::Skyhook(c)
+            | ControllerSpec::Groundhook(c)
+            | ControllerSpec::Hybrid(c) => c.validate(),
+            ControllerSpec::Lqr(c) => c.validate(),
+            ControllerSpec::Scheduled(c) => c.validate(),
         }
     }
 
+    /// Whether the law asks for a force (mapped through the magnet model) rather than commanding
+    /// the driver directly.
+    pub fn wants_force(&self) -> bool {
+        matches!(
+            self,
+            ControllerSpec::Skyhook(_)
+                | ControllerSpec::Groundhook(_)
+                | ControllerSpec::Hybrid(_)
+                | ControllerSpec::Lqr(_)
+        )
+    }
+
+    /// The controller for a run on plant `qc` with control period `period` (s). Force laws map
+    /// their force through `qc`'s magnet and driver; LQR is designed on `qc`'s linear model.
+    pub fn build_for(&self, period: f64, qc: &QuarterCar) -> Result<Box<dyn Controller + Send>> {
+        positive("controller.period", period)?;
+        self.validate()?;
+        Ok(match self {
+            ControllerSpec::Skyhook(c)
+            | ControllerSpec::Groundhook(c)
+            | ControllerSpec::Hybrid(c) => Box::new(ForceController::new(
+                *c,
+                ForceMapping::new(qc, self.kind())?,
+            )),
+            ControllerSpec::Lqr(c) => Box::new(lqr::controller(c, qc)?),
+            _ => self.build(period, qc.driver.command_range(&qc.coil))?,
+        })
+    }
+
     /// The controller for a run with control period `period` (s) and driver command range
-    /// `range`, which is the PID's default output range.
+    /// `range`, which is the PID's default output range. Force laws need the plant: use
+    /// [`ControllerSpec::build_for`].
     pub fn build(&self, period: f64, range: (f64, f64)) -> Result<Box<dyn Controller + Send>> {
         positive("controller.period", period)?;
         self.validate()?;
@@ -82,6 +147,16 @@ impl ControllerSpec {
             ControllerSpec::Passive => Box::new(Passive),
             ControllerSpec::Constant { value } => Box::new(Constant { value: *value }),
             ControllerSpec::Pid(p) => Box::new(PidController::new(p.clone(), period, range)?),
+            ControllerSpec::Scheduled(c) => Box::new(ScheduledController::new(c.clone(), period)?),
+            other => {
+                return Err(ModelError::Unsupported {
+                    key: "controller.kind",
+                    reason: format!(
+                        "\"{}\" needs the plant to map its force; build it with build_for",
+                        other.kind()
+                    ),
+                })
+            }
         })
     }
 }
