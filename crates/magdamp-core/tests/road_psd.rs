@@ -111,3 +111,24 @@ fn harmonic_class_d_at_10_m_s() {
         6,
     );
 }
+
+#[test]
+fn the_method_chooses_the_generator() {
+    use magdamp_core::road::RoadGenerator;
+    let spec = |method| RoadSpec::Iso8608 {
+        roughness: Iso8608Class::C.roughness(),
+        speed: 10.0,
+        lower_cutoff: 0.01,
+        method,
+    };
+    let harmonic = Iso8608Method::Harmonic {
+        upper_cutoff: 10.0,
+        harmonics: 50,
+    };
+    let g = spec(harmonic).generator(1e-3, 1.0, 1).unwrap();
+    assert!(matches!(g, RoadGenerator::Harmonic(_)), "{g:?}");
+    let g = spec(Iso8608Method::FilteredNoise)
+        .generator(1e-3, 1.0, 1)
+        .unwrap();
+    assert!(matches!(g, RoadGenerator::FilteredNoise(_)), "{g:?}");
+}

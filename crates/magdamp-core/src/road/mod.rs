@@ -149,7 +149,25 @@ impl RoadSpec {
                 roughness,
                 speed,
                 lower_cutoff,
-                ..
+                method:
+                    Iso8608Method::Harmonic {
+                        upper_cutoff,
+                        harmonics,
+                    },
+            } => RoadGenerator::Harmonic(HarmonicRoad::new(
+                *roughness,
+                *speed,
+                *lower_cutoff,
+                *upper_cutoff,
+                *harmonics,
+                h,
+                rng(),
+            )),
+            RoadSpec::Iso8608 {
+                roughness,
+                speed,
+                lower_cutoff,
+                method: Iso8608Method::FilteredNoise,
             } => RoadGenerator::FilteredNoise(FilteredNoise::new(
                 *roughness,
                 *speed,
