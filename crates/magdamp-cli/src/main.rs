@@ -7,6 +7,7 @@ use magdamp_scenario::{output, ScenarioError, PRESETS};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod paper;
 mod table;
 
 /// Design, simulate and compare magnetoelectric hybrid hydraulic dampers.
@@ -33,6 +34,35 @@ enum Command {
         /// A scenario file (TOML) or the name of an embedded preset.
         scenario: String,
         /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Redo the paper's studies from the embedded presets: figures (SVG, PNG), CSV tables,
+    /// DIR/report.html and DIR/report.md.
+    Paper {
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// A reduced study (4 seeds, a 3 × 2 design map, 4-s runs) for a quick look or CI.
+        #[arg(long)]
+        quick: bool,
+        /// Road seeds of the Monte Carlo study (default 50; 4 with --quick).
+        #[arg(long)]
+        seeds: Option<u64>,
+    },
+    /// Welch PSD of one column of a CSV with a `t_s` column (e.g. timeseries.csv): writes
+    /// `f_hz,psd` rows.
+    Psd {
+        /// The CSV file.
+        csv: PathBuf,
+        /// The column to analyse.
+        #[arg(long)]
+        column: String,
+        /// Segment length in samples (default: the largest power of two up to a quarter of
+        /// the record, at most 4096).
+        #[arg(long)]
+        segment: Option<usize>,
+        /// Output CSV.
         #[arg(long)]
         out: PathBuf,
     },
@@ -78,6 +108,13 @@ fn execute(command: Command) -> Result<()> {
     match command {
         Command::Run { scenario, out } => run(&scenario, &out),
         Command::Compare { scenario, out } => compare(&scenario, &out),
+        Command::Paper { out, quick, seeds } => paper::paper(&out, quick, seeds),
+        Command::Psd {
+            csv,
+            column,
+            segment,
+            out,
+        } => paper::psd(&csv, &column, segment, &out),
         Command::Presets => {
             for p in &PRESETS {
                 println!("{:<8} {}", p.name, p.description);

@@ -1021,3 +1021,78 @@ fn preset_road_switched_to_sine_runs_without_white_noise_keys_leaking() {
         );
     }
 }
+
+#[test]
+fn psd_of_a_run_column_has_the_variance_of_the_signal() {
+    // Parseval: the integral of a one-sided Welch PSD is close to the variance of the record.
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("run");
+    run_ok("paper", &out);
+    let psd = tmp.path().join("psd.csv");
+    let csv = out.join("timeseries.csv");
+    succeed(&[
+        "psd",
+        &arg(&csv),
+        "--column",
+        "body_acc_m_s2",
+        "--out",
+        &arg(&psd),
+    ]);
+    let text = fs::read_to_string(&psd).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("f_hz,psd"));
+    let rows: Vec<(f64, f64)> = lines
+        .map(|l| {
+            let (f, p) = l.split_once(',').unwrap();
+            (f.parse().unwrap(), p.parse().unwrap())
+        })
+        .collect();
+    let df = rows[1].0 - rows[0].0;
+    let power: f64 = rows.iter().map(|r| r.1).sum::<f64>() * df;
+    let acc: Vec<f64> = {
+        let mut r = csv::Reader::from_path(&csv).unwrap();
+        let col = r
+            .headers()
+            .unwrap()
+            .iter()
+            .position(|h| h == "body_acc_m_s2")
+            .unwrap();
+        r.records()
+            .map(|rec| rec.unwrap()[col].parse().unwrap())
+            .collect()
+    };
+    let mean = acc.iter().sum::<f64>() / acc.len() as f64;
+    let var = acc.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / acc.len() as f64;
+    assert!(
+        (power / var - 1.0).abs() < 0.2,
+        "PSD power {power}, variance {var}"
+    );
+}
+
+#[test]
+fn psd_rejects_a_missing_column_naming_it() {
+    let tmp = TempDir::new().unwrap();
+    let csv = tmp.path().join("x.csv");
+    fs::write(&csv, "t_s,a\n0,1\n0.1,2\n0.2,3\n0.3,4\n0.4,5\n").unwrap();
+    let psd = tmp.path().join("psd.csv");
+    let o = exec(&["psd", &arg(&csv), "--column", "b", "--out", &arg(&psd)]);
+    assert_ne!(o.code, Some(0));
+    assert!(o.stderr.contains("no column \"b\""), "{}", o.stderr);
+    assert!(!psd.exists());
+    fs::write(&csv, "t_s,a\n0,1\n0.1,2\n0.25,3\n0.3,4\n0.4,5\n").unwrap();
+    let o = exec(&["psd", &arg(&csv), "--column", "a", "--out", &arg(&psd)]);
+    assert!(o.stderr.contains("not uniformly sampled"), "{}", o.stderr);
+    fs::write(&csv, "t_s,a\n0,1\n0.1,x\n0.2,3\n0.3,4\n0.4,5\n").unwrap();
+    let o = exec(&["psd", &arg(&csv), "--column", "a", "--out", &arg(&psd)]);
+    assert!(o.stderr.contains("line 3, column a"), "{}", o.stderr);
+    assert!(!psd.exists());
+}
+
+#[test]
+fn paper_quick_writes_the_report() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("paper");
+    let stdout = succeed(&["paper", "--quick", "--out", &arg(&out)]);
+    assert!(stdout.contains("10 studies"), "{stdout}");
+    assert!(out.join("report.html").exists() && out.join("report.md").exists());
+}

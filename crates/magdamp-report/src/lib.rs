@@ -5,4 +5,6 @@
 //! `report.html` / `report.md`.
 #![warn(missing_docs)]
 
+pub mod paper;
 pub mod plot;
+pub mod report;

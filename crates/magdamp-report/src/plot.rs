@@ -123,7 +123,7 @@ pub enum Style {
 /// One data series.
 #[derive(Clone, Debug)]
 pub struct Series {
-    /// Legend entry.
+    /// Legend entry; empty for none.
     pub label: String,
     /// `(x, y)` points; non-finite ones are skipped.
     pub points: Vec<(f64, f64)>,
@@ -275,11 +275,20 @@ pub struct FigureFiles {
     pub png: PathBuf,
     /// Number of data series drawn (over all panels; a heat map counts as one).
     pub series: usize,
+    /// Their legend entries (empty for unlabelled series).
+    pub labels: Vec<String>,
 }
 
-const PANEL_WIDTH: u32 = 640;
-const PANEL_HEIGHT: u32 = 420;
 const TITLE_HEIGHT: u32 = 44;
+
+/// Pixel size of one panel in a layout of `columns` columns (one column gets a wide panel).
+fn panel_size(columns: usize) -> (u32, u32) {
+    match columns {
+        1 => (1100, 400),
+        2 => (640, 440),
+        _ => (560, 420),
+    }
+}
 
 impl Figure {
     /// A figure of line-chart panels.
@@ -302,10 +311,8 @@ impl Figure {
     /// Pixel size.
     pub fn size(&self) -> (u32, u32) {
         let (cols, rows) = self.grid();
-        (
-            PANEL_WIDTH * cols as u32,
-            PANEL_HEIGHT * rows as u32 + TITLE_HEIGHT,
-        )
+        let (w, h) = panel_size(cols);
+        (w * cols as u32, h * rows as u32 + TITLE_HEIGHT)
     }
 
     fn grid(&self) -> (usize, usize) {
@@ -320,9 +327,18 @@ impl Figure {
 
     /// Number of data series.
     pub fn series_count(&self) -> usize {
+        self.series_labels().len()
+    }
+
+    /// The series' legend entries (a heat map: its title), in drawing order; unlabelled
+    /// series as empty strings.
+    pub fn series_labels(&self) -> Vec<String> {
         match &self.content {
-            Content::Panels { panels, .. } => panels.iter().map(|p| p.series.len()).sum(),
-            Content::HeatMaps(maps) => maps.len(),
+            Content::Panels { panels, .. } => panels
+                .iter()
+                .flat_map(|p| p.series.iter().map(|s| s.label.clone()))
+                .collect(),
+            Content::HeatMaps(maps) => maps.iter().map(|m| m.title.clone()).collect(),
         }
     }
 
@@ -347,6 +363,7 @@ impl Figure {
             svg,
             png,
             series: self.series_count(),
+            labels: self.series_labels(),
         })
     }
 
@@ -510,6 +527,9 @@ impl Figure {
                     }))
                     .map_err(|e| err(&e))?,
             };
+            if s.label.is_empty() {
+                continue;
+            }
             let drawn = drawn.label(&s.label);
             if matches!(s.style, Style::Points | Style::ErrorBars) {
                 drawn.legend(move |(x, y)| Circle::new((x + 11, y), 4, color.filled()));

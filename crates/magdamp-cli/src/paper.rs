@@ -1,0 +1,154 @@
+//! `magdamp paper` (the paper's study as a report) and `magdamp psd` (Welch PSD of a CSV column).
+
+use anyhow::{bail, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use magdamp_core::analysis::welch;
+use magdamp_report::paper::{self, PaperSettings, Progress};
+use std::io::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+struct Bar(ProgressBar);
+
+impl Progress for Bar {
+    fn set_length(&self, total: u64) {
+        self.0.set_length(total);
+    }
+    fn inc(&self, n: u64) {
+        self.0.inc(n);
+    }
+    fn message(&self, message: &str) {
+        self.0.set_message(message.to_string());
+    }
+}
+
+/// Runs every study into `out`.
+pub fn paper(out: &Path, quick: bool, seeds: Option<u64>) -> Result<()> {
+    let mut settings = if quick {
+        PaperSettings::quick()
+    } else {
+        PaperSettings::default()
+    };
+    if let Some(n) = seeds {
+        settings.seeds = n;
+    }
+    let bar = ProgressBar::new(0);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:32} {pos}/{len} runs ({per_sec}, ~{eta} left) {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let start = Instant::now();
+    let written = paper::run(&settings, out, &Bar(bar.clone()));
+    bar.finish_and_clear();
+    let written = written.context("magdamp paper")?;
+    let figures: usize = written.iter().map(|w| w.figures.len()).sum();
+    let tables: usize = written.iter().map(|w| w.tables.len()).sum();
+    for w in &written {
+        println!("{:<18} {}", w.study.id, w.study.headline);
+    }
+    println!(
+        "\n{} studies, {figures} figures, {tables} tables in {:.1} s -> {}",
+        written.len(),
+        start.elapsed().as_secs_f64(),
+        out.join("report.html").display()
+    );
+    Ok(())
+}
+
+/// Default Welch segment: the largest power of two not above a quarter of the record, at most
+/// 4096 samples, at least 2.
+pub fn default_segment(len: usize) -> usize {
+    let quarter = (len / 4).max(2);
+    let p = 1usize << (usize::BITS - 1 - quarter.leading_zeros());
+    p.min(4096)
+}
+
+/// Writes `f_hz,psd` rows of the Welch PSD of `column` of `csv_path` (sampled by its `t_s`
+/// column) to `out`.
+pub fn psd(csv_path: &Path, column: &str, segment: Option<usize>, out: &Path) -> Result<()> {
+    let mut reader = csv::Reader::from_path(csv_path)
+        .with_context(|| format!("cannot read {}", csv_path.display()))?;
+    let headers = reader
+        .headers()
+        .with_context(|| format!("{}: no header row", csv_path.display()))?
+        .clone();
+    let find = |name: &str| headers.iter().position(|h| h.trim() == name);
+    let Some(col) = find(column) else {
+        bail!(
+            "{}: no column \"{column}\" (columns: {})",
+            csv_path.display(),
+            headers.iter().collect::<Vec<_>>().join(", ")
+        );
+    };
+    let Some(tcol) = find("t_s") else {
+        bail!("{}: no time column \"t_s\"", csv_path.display());
+    };
+    let (mut t, mut x) = (Vec::new(), Vec::new());
+    for (i, record) in reader.records().enumerate() {
+        let line = i + 2;
+        let record = record.with_context(|| format!("{}: line {line}", csv_path.display()))?;
+        let value = |c: usize, name: &str| -> Result<f64> {
+            let s = record.get(c).unwrap_or("").trim();
+            let v: f64 = s.parse().map_err(|_| {
+                anyhow::anyhow!(
+                    "{}: line {line}, column {name}: \"{s}\" is not a number",
+                    csv_path.display()
+                )
+            })?;
+            if !v.is_finite() {
+                bail!(
+                    "{}: line {line}, column {name}: {v} is not finite",
+                    csv_path.display()
+                );
+            }
+            Ok(v)
+        };
+        t.push(value(tcol, "t_s")?);
+        x.push(value(col, column)?);
+    }
+    if x.len() < 4 {
+        bail!(
+            "{}: {} rows; the PSD needs at least 4",
+            csv_path.display(),
+            x.len()
+        );
+    }
+    let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+    if !(dt > 0.0) {
+        bail!("{}: column t_s must increase", csv_path.display());
+    }
+    if let Some(k) = t
+        .windows(2)
+        .position(|w| ((w[1] - w[0]) - dt).abs() > 1e-6 * dt)
+    {
+        bail!(
+            "{}: column t_s is not uniformly sampled (line {}: step {} s, mean {dt} s)",
+            csv_path.display(),
+            k + 3,
+            t[k + 1] - t[k]
+        );
+    }
+    let segment = segment.unwrap_or_else(|| default_segment(x.len()));
+    let p = welch(&x, 1.0 / dt, segment).with_context(|| format!("--segment {segment}"))?;
+    let tmp = out.with_extension("partial");
+    let write = || -> std::io::Result<()> {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+        writeln!(f, "f_hz,psd")?;
+        for (fr, d) in p.frequencies.iter().zip(&p.density) {
+            writeln!(f, "{fr:e},{d:e}")?;
+        }
+        f.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        std::fs::rename(&tmp, out)
+    };
+    write().with_context(|| format!("cannot write {}", out.display()))?;
+    println!(
+        "{column}: {} samples at {:.6} Hz, segment {segment} -> {} bins in {}",
+        x.len(),
+        1.0 / dt,
+        p.frequencies.len(),
+        out.display()
+    );
+    Ok(())
+}
