@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 mod paper;
+mod linear;
 mod table;
 
 /// Design, simulate and compare magnetoelectric hybrid hydraulic dampers.
@@ -66,6 +67,9 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// The linearised plant, passive and with the LQR loop closed: eigenvalues, natural
+    /// frequencies, damping ratios, frequency responses (CSV, Bode plots), matrices (JSON).
+    Linear(linear::LinearArgs),
     /// List the embedded presets.
     Presets,
     /// Print a preset as TOML that `run` accepts back.
@@ -115,6 +119,7 @@ fn execute(command: Command) -> Result<()> {
             segment,
             out,
         } => paper::psd(&csv, &column, segment, &out),
+        Command::Linear(args) => linear::run(&args),
         Command::Presets => {
             for p in &PRESETS {
                 println!("{:<8} {}", p.name, p.description);

@@ -194,6 +194,11 @@ impl Drop for CsvRecorder {
     }
 }
 
+/// Writes text (a CSV or Markdown table) through a temporary file renamed into place.
+pub fn write_text(path: &Path, text: &str) -> Result<()> {
+    write_atomic(path, |out| out.write_all(text.as_bytes()))
+}
+
 /// Writes any serialisable value as pretty JSON (`summary.json`, `comparison.json`).
 pub fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
     write_atomic(path, |out| {

@@ -61,6 +61,34 @@ impl LqrConfig {
     }
 }
 
+impl LqrConfig {
+    /// Bryson scales from the plant itself, for analysis when a scenario names none: body
+    /// acceleration 1 m/s², deflection the travel to the compression stop `z0 − z_stop`, tyre load
+    /// the static wheel load `W` (lift-off), force the smaller end of the coil's force range at the
+    /// static gap (what the actuator can deliver).
+    pub fn default_for(qc: &crate::quarter_car::QuarterCar) -> LqrConfig {
+        let w = (qc.vehicle.sprung_mass + qc.vehicle.unsprung_mass) * crate::quarter_car::GRAVITY;
+        let force = match ForceMapping::new(qc, "lqr") {
+            Ok(m) => {
+                let (lo, hi) = m.range(0.0);
+                let f = (-lo).min(hi);
+                if f > 0.0 && f.is_finite() {
+                    f
+                } else {
+                    1.0
+                }
+            }
+            Err(_) => 1.0,
+        };
+        LqrConfig {
+            acceleration_scale: Some(1.0),
+            deflection_scale: Some(qc.magnet.static_gap - qc.magnet.stop_gap),
+            tire_load_scale: Some(w),
+            force_scale: force,
+        }
+    }
+}
+
 /// The weight matrices of the cost for the model `ss`: `(Q, R, N)` with `R` 1×1 and `N` 4×1.
 pub fn weights(ss: &StateSpace, cfg: &LqrConfig) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
     let inv_sq = |s: Option<f64>| s.map_or(0.0, |s| 1.0 / (s * s));
