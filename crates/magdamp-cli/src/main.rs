@@ -7,8 +7,8 @@ use magdamp_scenario::{output, ScenarioError, PRESETS};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-mod paper;
 mod linear;
+mod paper;
 mod table;
 
 /// Design, simulate and compare magnetoelectric hybrid hydraulic dampers.
