@@ -239,6 +239,9 @@ pub struct HeatMap {
     pub outlined: Vec<(usize, usize)>,
     /// A cell to mark with a label, `(i, j, text)`.
     pub marks: Vec<(usize, usize, String)>,
+    /// Colour range; values outside take the end colours (their numbers are still printed).
+    /// `None` spans the data.
+    pub color_range: Option<(f64, f64)>,
 }
 
 /// What a figure is made of.
@@ -454,11 +457,19 @@ impl Figure {
                 )))
             }
         };
+        // On a linear axis a tick within 1e-9 of the span from zero is zero (rounding).
+        let zero = (1e-9 * (xr.end - xr.start), 1e-9 * (yr.end - yr.start));
         match (panel.x.scale, panel.y.scale) {
-            (Scale::Linear, Scale::Linear) => self.chart(area, panel, xr, yr),
-            (Scale::Log, Scale::Linear) => self.chart(area, panel, xr.log_scale(), yr),
-            (Scale::Linear, Scale::Log) => self.chart(area, panel, xr, yr.log_scale()),
-            (Scale::Log, Scale::Log) => self.chart(area, panel, xr.log_scale(), yr.log_scale()),
+            (Scale::Linear, Scale::Linear) => self.chart(area, panel, xr, yr, zero),
+            (Scale::Log, Scale::Linear) => {
+                self.chart(area, panel, xr.log_scale(), yr, (0.0, zero.1))
+            }
+            (Scale::Linear, Scale::Log) => {
+                self.chart(area, panel, xr, yr.log_scale(), (zero.0, 0.0))
+            }
+            (Scale::Log, Scale::Log) => {
+                self.chart(area, panel, xr.log_scale(), yr.log_scale(), (0.0, 0.0))
+            }
         }
     }
 
@@ -468,6 +479,7 @@ impl Figure {
         panel: &Panel,
         xr: X,
         yr: Y,
+        (x_zero, y_zero): (f64, f64),
     ) -> Result<(), PlotError>
     where
         DB: DrawingBackend,
@@ -492,8 +504,8 @@ impl Figure {
             .axis_desc_style((FONT, 16))
             .x_labels(8)
             .y_labels(8)
-            .x_label_formatter(&|v| tick(*v))
-            .y_label_formatter(&|v| tick(*v))
+            .x_label_formatter(&|v| tick(if v.abs() < x_zero { 0.0 } else { *v }))
+            .y_label_formatter(&|v| tick(if v.abs() < y_zero { 0.0 } else { *v }))
             .light_line_style(RGBColor(235, 235, 235))
             .bold_line_style(RGBColor(215, 215, 215))
             .draw()
@@ -569,10 +581,10 @@ impl Figure {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
                 (a.min(v), b.max(v))
             });
-        let (lo, hi) = if lo.is_finite() && hi > lo {
-            (lo, hi)
-        } else {
-            (lo.min(0.0) - 1.0, hi.max(0.0) + 1.0)
+        let (lo, hi) = match map.color_range {
+            Some(range) => range,
+            None if lo.is_finite() && hi > lo => (lo, hi),
+            None => (lo.min(0.0) - 1.0, hi.max(0.0) + 1.0),
         };
         let (plot, bar) = area.split_horizontally(area.dim_in_pixel().0 as i32 - 110);
         let mut chart = ChartBuilder::on(&plot)
@@ -597,7 +609,7 @@ impl Figure {
             .y_label_formatter(&|v| cell_label(*v, &ys))
             .draw()
             .map_err(|e| err(&e))?;
-        let color_of = |v: f64| ViridisRGB::get_color_normalized(v, lo, hi);
+        let color_of = |v: f64| ViridisRGB::get_color_normalized(v.clamp(lo, hi), lo, hi);
         for (j, row) in map.values.iter().enumerate() {
             for (i, v) in row.iter().enumerate() {
                 let (x0, y0) = (i as f64, j as f64);
@@ -615,7 +627,7 @@ impl Figure {
                     Some(v) => format!("{v:.1}"),
                     None => "unstable".to_string(),
                 };
-                let dark = v.is_some_and(|v| (v - lo) / (hi - lo) < 0.55);
+                let dark = v.is_some_and(|v| (v.clamp(lo, hi) - lo) / (hi - lo) < 0.55);
                 let color = if dark { WHITE } else { BLACK };
                 chart
                     .draw_series(std::iter::once(Text::new(

@@ -105,12 +105,22 @@ pub(crate) fn design_map(ctx: &Context) -> Result<Study, ReportError> {
         value_label: "reduction against passive (%)".into(),
         outlined: reaching(f, target),
         marks: marks.clone(),
+        // From "as much worse as the target is better" to the best cell or the target.
+        color_range: Some((
+            -target,
+            cells
+                .iter()
+                .flatten()
+                .flatten()
+                .map(f)
+                .fold(target, f64::max),
+        )),
     };
     let figure = Figure {
         id: "fig_design_map".into(),
         title: format!(
-            "Design map: semi-active reduction against coil turns and static gap (mean of {} seeds; \
-             white outline: target reached)",
+            "Design map: reduction against passive by coil turns and static gap (mean of {} \
+             seeds; white outline: target reached)",
             s.design_seeds
         ),
         content: Content::HeatMaps(vec![
@@ -161,6 +171,12 @@ pub(crate) fn design_map(ctx: &Context) -> Result<Study, ReportError> {
         .max_by(|a, b| a.2.disp_rms.total_cmp(&b.2.disp_rms));
     let paper_value = paper_cell.and_then(|(i, j)| cells[j][i]);
     let unstable = cells.iter().flatten().filter(|c| c.is_none()).count();
+    let worse = cells
+        .iter()
+        .flatten()
+        .flatten()
+        .filter(|c| c.disp_rms < 0.0)
+        .count();
     let what_it_takes = match (needed, best) {
         (Some(n), _) => format!(
             "At the {:.0} mm gap, −20 % body displacement RMS first appears at {n:.0} turns \
@@ -203,7 +219,9 @@ pub(crate) fn design_map(ctx: &Context) -> Result<Study, ReportError> {
         }],
         findings: format!(
             "{paper}{what_it_takes} {unstable} of {total} cells are statically unstable (the magnet's \
-             negative stiffness beats the spring at small gaps) or diverge. The coil's authority \
+             negative stiffness beats the spring at small gaps) or diverge, and in {worse} the \
+             semi-active body moves more than the passive one (the preset's PID gains, chosen for \
+             the Table 3 coil, overdrive a strong coil near instability). The coil's authority \
              is its ampere-turns against the magnet's; note that a real coil with more turns in \
              the same winding window has a resistance growing with N², so at a fixed voltage more \
              turns do not come free — the map keeps R and the current limit of Table 3 to isolate \
