@@ -80,6 +80,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    restore_sigpipe();
     let cli = Cli::parse();
     match execute(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
@@ -87,6 +88,16 @@ fn main() -> ExitCode {
             eprintln!("magdamp: error: {err:#}");
             ExitCode::from(exit_code(&err))
         }
+    }
+}
+
+/// Output into a closed pipe (`magdamp compare paper | head`) ends the process quietly, as for
+/// other Unix tools, instead of a panic in `println!`.
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: resetting a signal's disposition to the default at start-up, before any thread.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 

@@ -1096,3 +1096,26 @@ fn paper_quick_writes_the_report() {
     assert!(stdout.contains("10 studies"), "{stdout}");
     assert!(out.join("report.html").exists() && out.join("report.md").exists());
 }
+
+#[test]
+fn a_closed_output_pipe_ends_quietly_without_a_panic() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("cmp");
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("magdamp"))
+        .args(["compare", "paper", "--out", &arg(&out)])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    // The reader is dropped here: the rest of the table goes into a closed pipe.
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(first.starts_with("paper"), "{first}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
