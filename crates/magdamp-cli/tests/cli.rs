@@ -1099,7 +1099,6 @@ fn paper_quick_writes_the_report() {
 
 #[test]
 fn a_closed_output_pipe_ends_quietly_without_a_panic() {
-    use std::io::{BufRead, BufReader};
     use std::process::Stdio;
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("cmp");
@@ -1109,13 +1108,11 @@ fn a_closed_output_pipe_ends_quietly_without_a_panic() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let mut first = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut first)
-        .unwrap();
-    // The reader is dropped here: the rest of the table goes into a closed pipe.
+    // Close the read end at once: the two runs take far longer than this, so the table is
+    // printed into a closed pipe (what `magdamp compare paper | head -0` does).
+    drop(child.stdout.take());
     let output = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(first.starts_with("paper"), "{first}");
     assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(!output.status.success(), "writing into a closed pipe cannot succeed");
 }
