@@ -11,14 +11,14 @@ const EXPECTED: [(&str, usize); 10] = [
     ("fig_damper", 4),
     ("fig08_excitation", 12),
     ("fig09_15_time_response", 5),
-    ("fig16_psd", 4),
+    ("fig16_psd", 8),
     ("fig18_constant_voltage", 10),
     ("fig_headline_claims", 8),
     ("fig_comfort_iso2631", 4),
     ("fig_design_map", 2),
 ];
 
-const TABLES: [&str; 11] = [
+const TABLES: [&str; 13] = [
     "table_magnet_force",
     "table_stiffness",
     "table_damper",
@@ -26,6 +26,8 @@ const TABLES: [&str; 11] = [
     "table_excitation_check",
     "table06_displacement",
     "table07_acceleration",
+    "table06_paper_vs_bench",
+    "table07_paper_vs_bench",
     "table18_constant_voltage",
     "table_headline_claims",
     "table_comfort_iso2631",

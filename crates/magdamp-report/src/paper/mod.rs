@@ -90,8 +90,8 @@ impl PaperSettings {
 
     fn closed_loop_runs(&self) -> u64 {
         let design = (self.design_turns.len() * self.design_gaps.len()) as u64 * self.design_seeds;
-        // time response + constant voltage (5 voltages, two roads) + Monte Carlo + design map.
-        2 + 10 + 2 * self.seeds + 2 * design
+        // time response (paper and bench presets) + constant voltage (5 voltages, two roads) + Monte Carlo + design map.
+        4 + 10 + 2 * self.seeds + 2 * design
     }
 }
 

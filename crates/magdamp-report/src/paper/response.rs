@@ -1,12 +1,14 @@
 //! Closed-loop responses on the paper's road: time response (Fig. 9, 14, 15), the windowed tables
 //! (Tables 6 and 7) with their PSDs (Fig. 16), and the constant-voltage runs (Fig. 18).
 
-use super::{column, pct, trace, Cell, Context, ReportError, Study, Table};
-use crate::plot::{Axis, Figure, Legend, Panel, Series, PALETTE, PASSIVE, SEMI_ACTIVE};
+use super::{column, pct, trace, with_duration, Cell, Context, ReportError, Study, Table};
+use crate::plot::{Axis, Figure, Legend, Panel, Series, Style, PALETTE, PASSIVE, SEMI_ACTIVE};
 use magdamp_core::analysis::welch;
 use magdamp_core::metrics::{difference, reduction_percent, Comparison};
+use magdamp_core::metrics::{Window, WindowStats};
 use magdamp_core::road::Step;
 use magdamp_core::sim::Row;
+use magdamp_core::Summary;
 use magdamp_core::{ControllerSpec, DriveMode, RoadSpec};
 
 /// Fig. 9/14/15 and Tables 6/7 with Fig. 16, from one passive and one semi-active run (seed of the
@@ -18,6 +20,11 @@ pub(crate) fn time_response(ctx: &Context) -> Result<Vec<Study>, ReportError> {
     let (cs, crow) = ctx.series(semi, "paper preset, semi-active")?;
     let cmp = Comparison::new(ps.clone(), cs.clone());
     let seed = semi.simulation.seed;
+    // The paper's Tables 6 and 7 and Fig. 16 come from the rig: the `bench` preset is their
+    // counterpart.
+    let bench = with_duration(&magdamp_scenario::load("bench")?, semi.simulation.duration);
+    let (bps, bprow) = ctx.series(&bench.passive(), "bench preset, passive")?;
+    let (bcs, bcrow) = ctx.series(&bench, "bench preset, semi-active")?;
 
     let panels = vec![
         Panel::new(
@@ -175,66 +182,63 @@ pub(crate) fn time_response(ctx: &Context) -> Result<Vec<Study>, ReportError> {
         .filter_map(|w| w.body_disp_m.rms)
         .fold(f64::NEG_INFINITY, f64::max);
 
-    let fs = 1.0 / semi.simulation.output_step;
-    let segment = (prow.len() / 4).next_power_of_two().min(4096).max(256);
-    let psd =
-        |rows: &[Row], f: fn(&Row) -> f64, what: &str| -> Result<Vec<(f64, f64)>, ReportError> {
-            let p = welch(&column(rows, f), fs, segment.min(rows.len()))
-                .map_err(|e| ReportError::Settings(format!("{what}: {e}")))?;
-            Ok(p.frequencies
-                .into_iter()
-                .zip(p.density)
-                .skip(1)
-                .filter(|(f, _)| *f <= 50.0)
-                .collect())
-        };
+    let psd = |rows: &[Row],
+               dt: f64,
+               f: fn(&Row) -> f64,
+               what: &str|
+     -> Result<Vec<(f64, f64)>, ReportError> {
+        let segment = (rows.len() / 4).next_power_of_two().clamp(256, 4096);
+        let p = welch(&column(rows, f), 1.0 / dt, segment.min(rows.len()))
+            .map_err(|e| ReportError::Settings(format!("{what}: {e}")))?;
+        Ok(p.frequencies
+            .into_iter()
+            .zip(p.density)
+            .skip(1)
+            .filter(|(f, _)| *f <= 50.0)
+            .collect())
+    };
+    let (dt, bdt) = (semi.simulation.output_step, bench.simulation.output_step);
+    let psd_panel = |title: &str, unit: &str, f: fn(&Row) -> f64| -> Result<Panel, ReportError> {
+        Ok(Panel::new(
+            title,
+            Axis::log("frequency (Hz)"),
+            Axis::log(format!("PSD ({unit})")),
+            vec![
+                Series::line("paper preset, passive", PASSIVE, psd(&prow, dt, f, title)?),
+                Series::line(
+                    "paper preset, semi-active",
+                    SEMI_ACTIVE,
+                    psd(&crow, dt, f, title)?,
+                ),
+                Series::line(
+                    "bench preset, passive",
+                    PASSIVE,
+                    psd(&bprow, bdt, f, title)?,
+                )
+                .styled(Style::Dashed),
+                Series::line(
+                    "bench preset, semi-active",
+                    SEMI_ACTIVE,
+                    psd(&bcrow, bdt, f, title)?,
+                )
+                .styled(Style::Dashed),
+            ],
+        )
+        .legend(Legend::LowerLeft))
+    };
     let psd_fig = Figure::panels(
         "fig16_psd",
-        "PSDs of the body response, passive against semi-active (Fig. 16)",
+        "PSDs of the body response, passive against semi-active: simulation and rig presets (Fig. 16)",
         2,
         vec![
-            Panel::new(
-                "Body displacement",
-                Axis::log("frequency (Hz)"),
-                Axis::log("PSD (m²/Hz)"),
-                vec![
-                    Series::line(
-                        "passive",
-                        PASSIVE,
-                        psd(&prow, |r| r.body_disp_m, "displacement PSD")?,
-                    ),
-                    Series::line(
-                        "semi-active",
-                        SEMI_ACTIVE,
-                        psd(&crow, |r| r.body_disp_m, "displacement PSD")?,
-                    ),
-                ],
-            )
-            .legend(Legend::LowerLeft),
-            Panel::new(
-                "Body acceleration",
-                Axis::log("frequency (Hz)"),
-                Axis::log("PSD ((m/s²)²/Hz)"),
-                vec![
-                    Series::line(
-                        "passive",
-                        PASSIVE,
-                        psd(&prow, |r| r.body_acc_m_s2, "acceleration PSD")?,
-                    ),
-                    Series::line(
-                        "semi-active",
-                        SEMI_ACTIVE,
-                        psd(&crow, |r| r.body_acc_m_s2, "acceleration PSD")?,
-                    ),
-                ],
-            )
-            .legend(Legend::LowerLeft),
+            psd_panel("Body displacement", "m²/Hz", |r| r.body_disp_m)?,
+            psd_panel("Body acceleration", "(m/s²)²/Hz", |r| r.body_acc_m_s2)?,
         ],
     );
     // How far apart the two displacement spectra are, 0.2–20 Hz.
     let spectra_db = {
-        let p = psd(&prow, |r| r.body_disp_m, "displacement PSD")?;
-        let c = psd(&crow, |r| r.body_disp_m, "displacement PSD")?;
+        let p = psd(&prow, dt, |r| r.body_disp_m, "displacement PSD")?;
+        let c = psd(&crow, dt, |r| r.body_disp_m, "displacement PSD")?;
         p.iter()
             .zip(&c)
             .filter(|((f, _), _)| (0.2..=20.0).contains(f))
@@ -246,17 +250,59 @@ pub(crate) fn time_response(ctx: &Context) -> Result<Vec<Study>, ReportError> {
         title: "Windowed trough, peak and RMS (Tables 6 and 7) and the response PSDs".into(),
         answers: "paper Tables 6 and 7, Fig. 16".into(),
         figures: vec![psd_fig],
-        tables: vec![t6, t7],
+        tables: vec![
+            t6,
+            t7,
+            against_paper(
+                "table06_paper_vs_bench",
+                "Table 6 as printed (experiment) beside the bench preset: body displacement",
+                &PAPER_TABLE_6,
+                &bps,
+                &bcs,
+                1e3,
+                "mm",
+                |w| w.body_disp_m,
+            ),
+            against_paper(
+                "table07_paper_vs_bench",
+                "Table 7 as printed (experiment) beside the bench preset: body acceleration",
+                &PAPER_TABLE_7,
+                &bps,
+                &bcs,
+                1.0,
+                "m/s²",
+                |w| w.body_acc_m_s2,
+            ),
+        ],
         findings: format!(
-            "Per window, the best body-displacement RMS reduction is {worst_window:.2} %; the \
-             paper prints differences of about 20 % (Table 6) and 10 % (Table 7). Between 0.2 and \
-             20 Hz the semi-active displacement PSD differs from the passive one by at most \
-             {spectra_db:.2} dB. Positive reduction means the semi-active run is smaller."
+            "With the `paper` preset (the simulation) the best per-window body-displacement RMS \
+             reduction is {worst_window:.2} %, and between 0.2 and 20 Hz the semi-active \
+             displacement PSD differs from the passive one by at most {spectra_db:.2} dB. The \
+             paper's Tables 6 and 7 are from the rig: recomputed from its printed values, the mean \
+             window RMS reduction is {p6:.1} % for displacement and {p7:.1} % for acceleration. \
+             The `bench` preset (its 2000-turn coil is assumed, see `magdamp show bench`) gives \
+             {b6:.1} % and {b7:.1} %. Its passive displacement RMS is {bd:.2} mm against the \
+             paper's {pd:.2} mm, while its acceleration RMS ({ba:.1} m/s²) is far above the \
+             paper's {pa:.2} m/s², which points at the assumed rig parameters (mount stiffness, \
+             moving mass), not at the damper model. Positive reduction means the semi-active run \
+             is smaller.",
+            p6 = mean_rms_reduction(&PAPER_TABLE_6),
+            p7 = mean_rms_reduction(&PAPER_TABLE_7),
+            b6 = mean_of(bench_reductions(&bps, &bcs, |w| w.body_disp_m)),
+            b7 = mean_of(bench_reductions(&bps, &bcs, |w| w.body_acc_m_s2)),
+            bd = bps.whole.body_disp_m.rms * 1e3,
+            pd = mean_of(PAPER_TABLE_6.iter().map(|w| w[2][0]).collect()),
+            ba = bps.whole.body_acc_m_s2.rms,
+            pa = mean_of(PAPER_TABLE_7.iter().map(|w| w[2][0]).collect()),
         ),
         parameters: format!(
-            "as the time response; windows of {w:.0} s; Welch {segment}-sample segments at \
-             {fs:.0} Hz (Hann, 50 % overlap).",
-            w = semi.simulation.window
+            "`paper` preset as the time response and `bench` preset, both {dur:.0} s, seed \
+             {seed}; windows of {w:.0} s; Welch segments of up to 4096 samples (Hann, 50 % \
+             overlap) at the presets' output rates ({fs:.0} Hz and {bfs:.0} Hz).",
+            dur = semi.simulation.duration,
+            w = semi.simulation.window,
+            fs = 1.0 / dt,
+            bfs = 1.0 / bdt,
         ),
         headline: format!("best window RMS reduction {worst_window:.2} %"),
     };
@@ -428,4 +474,145 @@ pub(crate) fn constant_voltage(ctx: &Context) -> Result<Study, ReportError> {
         ),
         headline: format!("settling times within {spread:.3} s of each other across 0…24 V"),
     })
+}
+
+/// The paper's Table 6 as printed (mm): per window, trough, peak and RMS as
+/// `[passive, semi-active, printed difference]`. The first passive "peak" is printed −3.76981.
+const PAPER_TABLE_6: [[[f64; 3]; 3]; 5] = [
+    [
+        [-3.49867, -2.85341, 0.64526],
+        [-3.76981, 3.42565, 0.34416],
+        [2.0776, 1.7364, 0.3412],
+    ],
+    [
+        [-1.97310, -1.34572, 0.62738],
+        [3.64241, 2.72142, 0.92099],
+        [1.5772, 1.1075, 0.4715],
+    ],
+    [
+        [-2.87718, -2.37772, 0.49946],
+        [3.36132, 2.41032, 0.95100],
+        [1.7660, 1.2627, 0.5033],
+    ],
+    [
+        [-3.35022, -3.16528, 0.18442],
+        [3.80681, 1.66328, 2.14353],
+        [2.4202, 1.1664, 1.0117],
+    ],
+    [
+        [-3.4508, -2.7342, 0.72738],
+        [1.88574, 2.34674, 0.46100],
+        [1.6236, 1.3085, 0.3151],
+    ],
+];
+
+/// The paper's Table 7 as printed (its unit column says mm; the values are m/s²); the 6–8 s
+/// trough difference is printed "005255".
+const PAPER_TABLE_7: [[[f64; 3]; 3]; 5] = [
+    [
+        [-1.40957, -1.68653, -0.27696],
+        [2.27068, 1.52635, 0.74433],
+        [0.6460, 0.6136, 0.0324],
+    ],
+    [
+        [-0.91531, -0.88261, 0.03270],
+        [0.65425, 0.75323, -0.09898],
+        [0.3371, 0.3125, 0.0246],
+    ],
+    [
+        [-0.59587, -0.81253, -0.21666],
+        [0.62876, 0.52378, 0.10498],
+        [0.3096, 0.2628, 0.027],
+    ],
+    [
+        [-0.93276, -0.88021, 0.05255],
+        [0.86323, 0.49212, 0.37111],
+        [0.3755, 0.3177, 0.0578],
+    ],
+    [
+        [-0.39879, -0.66213, -0.26334],
+        [0.31252, 0.47869, -0.16617],
+        [0.1754, 0.2021, -0.0267],
+    ],
+];
+
+/// The paper's printed window table beside magdamp's windows of `passive` and `semi`.
+#[allow(clippy::too_many_arguments)]
+fn against_paper(
+    id: &str,
+    caption: &str,
+    printed: &[[[f64; 3]; 3]; 5],
+    passive: &Summary,
+    semi: &Summary,
+    scale: f64,
+    unit: &str,
+    pick: fn(&Window) -> WindowStats,
+) -> Table {
+    let mut rows = Vec::new();
+    for (k, paper) in printed.iter().enumerate() {
+        let ours = passive.windows.get(k).zip(semi.windows.get(k));
+        for (s, name) in ["trough", "peak", "RMS"].iter().enumerate() {
+            let [pp, pc, pd] = paper[s];
+            let (mp, mc) = ours.map_or((f64::NAN, f64::NAN), |(p, c)| {
+                let (p, c) = (pick(p), pick(c));
+                let v = |w: WindowStats| [w.trough, w.peak, w.rms][s] * scale;
+                (v(p), v(c))
+            });
+            rows.push(vec![
+                Cell::Text(format!("{}–{} s", 2 * k, 2 * k + 2)),
+                Cell::Text((*name).into()),
+                Cell::Num(pp, 5),
+                Cell::Num(pc, 5),
+                Cell::Num(pd, 5),
+                Cell::Num(difference(pp, pc), 5),
+                Cell::Num(reduction_percent(pp, pc).unwrap_or(f64::NAN), 1),
+                Cell::Num(mp, 5),
+                Cell::Num(mc, 5),
+                Cell::Num(reduction_percent(mp, mc).unwrap_or(f64::NAN), 1),
+            ]);
+        }
+    }
+    Table {
+        id: id.into(),
+        caption: format!(
+            "{caption}. 'recomputed' is |passive| − |semi-active| from the printed values: the \
+             printed differences do not always match it"
+        ),
+        header: vec![
+            "window".into(),
+            "statistic".into(),
+            format!("paper passive ({unit})"),
+            format!("paper semi-active ({unit})"),
+            format!("paper difference as printed ({unit})"),
+            format!("paper difference recomputed ({unit})"),
+            "paper reduction (%)".into(),
+            format!("bench preset passive ({unit})"),
+            format!("bench preset semi-active ({unit})"),
+            "bench preset reduction (%)".into(),
+        ],
+        rows,
+    }
+}
+
+fn mean_of(v: Vec<f64>) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+/// Mean over windows of the RMS reduction recomputed from a printed table.
+fn mean_rms_reduction(printed: &[[[f64; 3]; 3]; 5]) -> f64 {
+    mean_of(
+        printed
+            .iter()
+            .filter_map(|w| reduction_percent(w[2][0], w[2][1]))
+            .collect(),
+    )
+}
+
+/// Per-window RMS reductions of two summaries.
+fn bench_reductions(p: &Summary, c: &Summary, pick: fn(&Window) -> WindowStats) -> Vec<f64> {
+    p.windows
+        .iter()
+        .zip(&c.windows)
+        .filter_map(|(p, c)| reduction_percent(pick(p).rms, pick(c).rms))
+        .collect()
 }
