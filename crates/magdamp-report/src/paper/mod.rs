@@ -160,7 +160,18 @@ impl Cell {
         match self {
             Cell::Text(s) => s.clone(),
             Cell::Num(v, _) if !v.is_finite() => "–".to_string(),
-            Cell::Num(v, d) => format!("{v:.d$}", d = *d),
+            Cell::Num(v, d) => {
+                let s = format!("{v:.d$}", d = *d);
+                // A value that rounds to zero is shown without a sign.
+                if s.trim_start_matches('-')
+                    .chars()
+                    .all(|c| c == '0' || c == '.')
+                {
+                    s.trim_start_matches('-').to_string()
+                } else {
+                    s
+                }
+            }
         }
     }
 

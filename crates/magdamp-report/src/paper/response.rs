@@ -54,7 +54,7 @@ pub(crate) fn time_response(ctx: &Context) -> Result<Vec<Study>, ReportError> {
             ],
         ),
         Panel::new(
-            "Coil current and magnet force change",
+            "Coil current",
             Axis::linear("time (s)"),
             Axis::linear("coil current (mA)"),
             vec![Series::line(
