@@ -150,14 +150,19 @@ pub(crate) fn magnet_force(ctx: &Context) -> Result<Study, ReportError> {
              magnet's {mmf:.0} A. The pure electromagnet with the same coil makes {e24:.4} N. So the \
              paper's claim holds in one sense: per watt, the hybrid's *controllable* force \
              ({ratio:.0}× the electromagnet's at {u_max:.0} V) beats the electromagnet, and the static \
-             force costs nothing. But the controllable force is tiny at this coil, which is why the \
-             closed-loop studies below find so little effect.",
+             force costs nothing.{small}",
             z0mm = z0 * 1e3,
             turns = hybrid.turns,
             pctf = 100.0 * f24 / f0,
             ni = hybrid.turns * u_max / r,
             mmf = hybrid.pm_mmf().abs(),
             ratio = f24.abs() / e24,
+            small = if (f24 / f0).abs() < 0.05 {
+                " But a controllable force this small beside the static pull is why the \
+                 closed-loop studies below find so little effect."
+            } else {
+                ""
+            },
         ),
         parameters: format!(
             "`paper` preset magnet and coil (Table 3); steady-state current U/R with R = {r:.0} Ω; \
