@@ -1114,5 +1114,8 @@ fn a_closed_output_pipe_ends_quietly_without_a_panic() {
     let output = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(!stderr.contains("panicked"), "{stderr}");
-    assert!(!output.status.success(), "writing into a closed pipe cannot succeed");
+    assert!(
+        !output.status.success(),
+        "writing into a closed pipe cannot succeed"
+    );
 }
