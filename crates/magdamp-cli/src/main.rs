@@ -10,6 +10,7 @@ use std::process::ExitCode;
 mod linear;
 mod paper;
 mod table;
+mod tune;
 
 /// Design, simulate and compare magnetoelectric hybrid hydraulic dampers.
 #[derive(Parser)]
@@ -70,6 +71,9 @@ enum Command {
     /// The linearised plant, passive and with the LQR loop closed: eigenvalues, natural
     /// frequencies, damping ratios, frequency responses (CSV, Bode plots), matrices (JSON).
     Linear(linear::LinearArgs),
+    /// Tune the scenario's controller gains for an objective averaged over road seeds
+    /// (Nelder–Mead); writes DIR/history.csv, DIR/tune.json and DIR/tuned.toml.
+    Tune(tune::TuneArgs),
     /// List the embedded presets.
     Presets,
     /// Print a preset as TOML that `run` accepts back.
@@ -131,6 +135,7 @@ fn execute(command: Command) -> Result<()> {
             out,
         } => paper::psd(&csv, &column, segment, &out),
         Command::Linear(args) => linear::run(&args),
+        Command::Tune(args) => tune::run(&args),
         Command::Presets => {
             for p in &PRESETS {
                 println!("{:<8} {}", p.name, p.description);
