@@ -7,6 +7,7 @@ use magdamp_scenario::{output, ScenarioError, PRESETS};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod bench;
 mod linear;
 mod paper;
 mod table;
@@ -74,6 +75,8 @@ enum Command {
     /// Tune the scenario's controller gains for an objective averaged over road seeds
     /// (Nelder–Mead); writes DIR/history.csv, DIR/tune.json and DIR/tuned.toml.
     Tune(tune::TuneArgs),
+    /// Run the shaker rig (real or virtual) closed-loop at the sensor rate, or check its links.
+    Bench(bench::BenchArgs),
     /// List the embedded presets.
     Presets,
     /// Print a preset as TOML that `run` accepts back.
@@ -136,6 +139,7 @@ fn execute(command: Command) -> Result<()> {
         } => paper::psd(&csv, &column, segment, &out),
         Command::Linear(args) => linear::run(&args),
         Command::Tune(args) => tune::run(&args),
+        Command::Bench(args) => bench::execute(args),
         Command::Presets => {
             for p in &PRESETS {
                 println!("{:<8} {}", p.name, p.description);

@@ -21,7 +21,7 @@
 mod error;
 pub mod output;
 mod parse;
-mod reader;
+pub mod reader;
 
 pub use error::{Result, ScenarioError};
 

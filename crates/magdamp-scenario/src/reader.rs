@@ -8,7 +8,7 @@ use std::collections::BTreeSet;
 use toml::{Table, Value};
 
 /// A TOML table being read, with its dotted name for messages.
-pub(crate) struct Section<'a> {
+pub struct Section<'a> {
     name: String,
     table: &'a Table,
     read: RefCell<BTreeSet<String>>,
@@ -29,7 +29,8 @@ fn type_name(v: &Value) -> &'static str {
 }
 
 impl<'a> Section<'a> {
-    pub(crate) fn new(name: &str, table: &'a Table) -> Self {
+    /// A section called `name` (dotted, "" for the root) over `table`.
+    pub fn new(name: &str, table: &'a Table) -> Self {
         Section {
             name: name.to_string(),
             table,
@@ -38,7 +39,7 @@ impl<'a> Section<'a> {
     }
 
     /// The sub-table `key` of the root (or an empty one), as a section.
-    pub(crate) fn section(&self, key: &str) -> Result<Section<'a>> {
+    pub fn section(&self, key: &str) -> Result<Section<'a>> {
         self.read.borrow_mut().insert(key.to_string());
         let name = self.key(key);
         match self.table.get(key) {
@@ -52,20 +53,28 @@ impl<'a> Section<'a> {
         }
     }
 
-    pub(crate) fn has(&self, key: &str) -> bool {
+    /// Whether `key` is present (does not mark it read).
+    pub fn has(&self, key: &str) -> bool {
         self.table.contains_key(key)
     }
 
-    pub(crate) fn is_empty(&self) -> bool {
+    /// Whether the table has no keys.
+    pub fn is_empty(&self) -> bool {
         self.table.is_empty()
     }
 
-    pub(crate) fn key(&self, key: &str) -> String {
+    /// The dotted name of `key` in this section, for messages.
+    pub fn key(&self, key: &str) -> String {
         if self.name.is_empty() {
             key.to_string()
         } else {
             format!("{}.{}", self.name, key)
         }
+    }
+
+    /// The raw TOML value of `key`, if present (marks it read).
+    pub fn raw(&self, key: &str) -> Option<&'a Value> {
+        self.get(key)
     }
 
     fn get(&self, key: &str) -> Option<&'a Value> {
@@ -81,7 +90,8 @@ impl<'a> Section<'a> {
         }
     }
 
-    pub(crate) fn missing(&self, key: &str, hint: &str) -> ScenarioError {
+    /// The error for a missing `key`, with `hint`.
+    pub fn missing(&self, key: &str, hint: &str) -> ScenarioError {
         ScenarioError::MissingKey {
             key: self.key(key),
             hint: hint.to_string(),
@@ -89,7 +99,7 @@ impl<'a> Section<'a> {
     }
 
     /// A quantity of dimension `dim`, in SI: a bare number (taken as SI) or `"value unit"`.
-    pub(crate) fn quantity(&self, key: &str, dim: Dimension) -> Result<Option<f64>> {
+    pub fn quantity(&self, key: &str, dim: Dimension) -> Result<Option<f64>> {
         let value = match self.get(key) {
             None => return Ok(None),
             Some(Value::Integer(i)) => *i as f64,
@@ -144,23 +154,23 @@ impl<'a> Section<'a> {
     }
 
     /// A required quantity.
-    pub(crate) fn required(&self, key: &str, dim: Dimension) -> Result<f64> {
+    pub fn required(&self, key: &str, dim: Dimension) -> Result<f64> {
         self.quantity(key, dim)?
             .ok_or_else(|| self.missing(key, ""))
     }
 
     /// A quantity with a default.
-    pub(crate) fn or(&self, key: &str, dim: Dimension, default: f64) -> Result<f64> {
+    pub fn or(&self, key: &str, dim: Dimension, default: f64) -> Result<f64> {
         Ok(self.quantity(key, dim)?.unwrap_or(default))
     }
 
     /// A dimensionless number (also accepted as a string without unit).
-    pub(crate) fn number(&self, key: &str) -> Result<Option<f64>> {
+    pub fn number(&self, key: &str) -> Result<Option<f64>> {
         self.quantity(key, Dimension::NONE)
     }
 
     /// A whole number ≥ 0.
-    pub(crate) fn count(&self, key: &str) -> Result<Option<u64>> {
+    pub fn count(&self, key: &str) -> Result<Option<u64>> {
         match self.get(key) {
             None => Ok(None),
             Some(Value::Integer(i)) if *i >= 0 => Ok(Some(*i as u64)),
@@ -172,7 +182,8 @@ impl<'a> Section<'a> {
         }
     }
 
-    pub(crate) fn string(&self, key: &str) -> Result<Option<&'a str>> {
+    /// A string.
+    pub fn string(&self, key: &str) -> Result<Option<&'a str>> {
         match self.get(key) {
             None => Ok(None),
             Some(Value::String(s)) => Ok(Some(s.as_str())),
@@ -180,7 +191,8 @@ impl<'a> Section<'a> {
         }
     }
 
-    pub(crate) fn boolean(&self, key: &str) -> Result<Option<bool>> {
+    /// A boolean.
+    pub fn boolean(&self, key: &str) -> Result<Option<bool>> {
         match self.get(key) {
             None => Ok(None),
             Some(Value::Boolean(b)) => Ok(Some(*b)),
@@ -189,7 +201,7 @@ impl<'a> Section<'a> {
     }
 
     /// One of `choices`, by name.
-    pub(crate) fn choice<T: Copy>(&self, key: &str, choices: &[(&str, T)]) -> Result<Option<T>> {
+    pub fn choice<T: Copy>(&self, key: &str, choices: &[(&str, T)]) -> Result<Option<T>> {
         let Some(s) = self.string(key)? else {
             return Ok(None);
         };
@@ -207,7 +219,7 @@ impl<'a> Section<'a> {
     }
 
     /// Fails on the first key that was not read; `context` explains why keys may not belong.
-    pub(crate) fn finish(&self, context: &str) -> Result<()> {
+    pub fn finish(&self, context: &str) -> Result<()> {
         let read = self.read.borrow();
         match self.table.keys().find(|k| !read.contains(k.as_str())) {
             None => Ok(()),

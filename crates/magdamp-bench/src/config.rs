@@ -1,0 +1,609 @@
+//! The bench configuration (TOML, units as in scenario files): which scenario, which backends,
+//! the loop's rates and the safety limits. See the README's bench section for every key.
+
+use crate::error::{BenchError, Result};
+use crate::laser::{Laser, LASER_PRESETS};
+use magdamp_core::{ControllerSpec, DriveMode, PidMeasure, Scenario};
+use magdamp_scenario::reader::Section;
+use magdamp_scenario::ScenarioError;
+use magdamp_units::Dimension as D;
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+
+/// A fully resolved bench configuration (SI).
+#[derive(Clone, Debug)]
+pub struct BenchConfig {
+    /// Free-text name.
+    pub name: String,
+    /// The scenario: controller, and for the virtual rig the model and its excitation.
+    pub scenario: Scenario,
+    /// Length of the run, s (default: the scenario's duration).
+    pub duration: f64,
+    /// Sensor period `T_s`, s (`loop.sample_rate`, default 2 kHz).
+    pub sample_period: f64,
+    /// Control period, s: the scenario's `controller.period`, a whole multiple of `T_s`.
+    pub control_period: f64,
+    /// Wall-clock real time (true) or as fast as possible (virtual and replay only).
+    pub realtime: bool,
+    /// How long before each deadline the loop stops sleeping and spins, s (default 200 µs).
+    pub spin: f64,
+    /// SCHED_FIFO priority for the loop thread (none: normal scheduling).
+    pub priority: Option<i32>,
+    /// Rows per flushed and synced block of the log (default 1000).
+    pub log_block: usize,
+    /// The laser's calibration.
+    pub laser: Laser,
+    /// The sensor backend.
+    pub sensor: SensorSpec,
+    /// The driver backend.
+    pub driver: DriverSpec,
+    /// Limits enforced by the loop, independent of the controller.
+    pub safety: Safety,
+}
+
+/// Safety limits (SI).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Safety {
+    /// Largest command magnitude ever sent (V or A), default the scenario driver's range.
+    pub max_command: f64,
+    /// Largest body displacement magnitude, m: beyond it the coil goes off.
+    pub max_displacement: f64,
+    /// No fresh sample within this time after its due time: coil off, stop. s.
+    pub sample_timeout: f64,
+    /// Readings within this of the laser's output rails count as saturated, V.
+    pub saturation_margin: f64,
+}
+
+/// A Modbus link.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Link {
+    /// Modbus-TCP (a gateway or a TCP device).
+    Tcp {
+        /// `host:port`.
+        address: SocketAddr,
+    },
+    /// Modbus-RTU on a serial port (RS485 adapter).
+    Rtu {
+        /// Device path, e.g. `/dev/ttyUSB0`.
+        port: String,
+        /// Baud rate (AQMD default 9600).
+        baud: u32,
+        /// `none`, `even` (AQMD default) or `odd`.
+        parity: Parity,
+        /// 1 or 2.
+        stop_bits: u8,
+    },
+}
+
+impl std::fmt::Display for Link {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Link::Tcp { address } => write!(f, "modbus-tcp {address}"),
+            Link::Rtu {
+                port,
+                baud,
+                parity,
+                stop_bits,
+            } => write!(f, "modbus-rtu {port} {baud} 8{parity}{stop_bits}"),
+        }
+    }
+}
+
+/// Serial parity.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Parity {
+    /// No parity.
+    None,
+    /// Even parity.
+    Even,
+    /// Odd parity.
+    Odd,
+}
+
+impl std::fmt::Display for Parity {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Parity::None => "N",
+            Parity::Even => "E",
+            Parity::Odd => "O",
+        })
+    }
+}
+
+/// A Modbus peer: link, unit address and request timeout.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModbusPeer {
+    /// The link.
+    pub link: Link,
+    /// Unit (slave) address.
+    pub unit: u8,
+    /// Request timeout, s.
+    pub timeout: f64,
+}
+
+/// The AQMD3610NS driver over Modbus.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AqmdConfig {
+    /// The peer.
+    pub peer: ModbusPeer,
+    /// Regulation mode, from the scenario's `driver.mode`: voltage (register 0x0080 = 0) or
+    /// current (1).
+    pub mode: DriveMode,
+    /// The command that maps to the set value 1000 (V or A).
+    pub full_scale: f64,
+    /// The driver's own communication-loss timeout (register 0x008E, units of 0.1 s), s.
+    pub watchdog: f64,
+    /// Longest time between two writes: the latest command is re-sent to keep the driver's
+    /// watchdog fed, s.
+    pub keepalive: f64,
+    /// Read the coil current (0x0011) after each write.
+    pub read_current: bool,
+    /// Extra `[register, value]` writes at start-up, after mode and watchdog (e.g. the manual's
+    /// current-limit registers).
+    pub startup_writes: Vec<(u16, u16)>,
+}
+
+/// Which driver the loop commands.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DriverSpec {
+    /// The virtual rig's coil; with another sensor, a dry-run sink that takes every command
+    /// and drives nothing.
+    Virtual {
+        /// Simulated request/response time of the link, s (default 0).
+        round_trip: f64,
+    },
+    /// AQMD3610NS over Modbus.
+    Aqmd(AqmdConfig),
+}
+
+/// Which sensor the loop samples.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SensorSpec {
+    /// The virtual rig: the scenario's model, stepped to each sample.
+    Virtual,
+    /// MCC DAQ through libuldaq, loaded at run time.
+    Uldaq {
+        /// Library to load (`libuldaq.so.1` by default; a path or a name the loader finds).
+        library: String,
+        /// Index of the device in the inventory.
+        device: usize,
+        /// Analog input channel.
+        channel: i32,
+        /// Input range code of `ulAInScan` (`bip5v` = 5 ... see uldaq.h `Range`).
+        range: i32,
+    },
+    /// Analog input registers of a Modbus I/O module, read once per sample.
+    Modbus {
+        /// The peer.
+        peer: ModbusPeer,
+        /// Register address.
+        register: u16,
+        /// Input registers (function 4, default) or holding registers (3).
+        input_registers: bool,
+        /// Volts per count.
+        volts_per_count: f64,
+        /// Volts at count 0.
+        offset_volts: f64,
+        /// Counts are signed 16-bit.
+        signed: bool,
+    },
+    /// A recorded CSV of laser volts.
+    Replay {
+        /// The CSV file.
+        path: PathBuf,
+        /// Time column, s.
+        time_column: String,
+        /// Volts column.
+        volts_column: String,
+    },
+}
+
+impl SensorSpec {
+    /// The backend's name.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            SensorSpec::Virtual => "virtual",
+            SensorSpec::Uldaq { .. } => "uldaq",
+            SensorSpec::Modbus { .. } => "modbus",
+            SensorSpec::Replay { .. } => "replay",
+        }
+    }
+}
+
+fn bad(key: String, reason: impl Into<String>) -> BenchError {
+    BenchError::Config(ScenarioError::BadValue {
+        key,
+        reason: reason.into(),
+    })
+}
+
+/// Reads a bench configuration file.
+pub fn load(path: &Path) -> Result<BenchConfig> {
+    let text = std::fs::read_to_string(path).map_err(|e| BenchError::io(path, e))?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    from_toml_str(&text, &path.display().to_string(), base)
+}
+
+/// Parses a bench configuration; the scenario and replay paths are relative to `base_dir`.
+pub fn from_toml_str(text: &str, origin: &str, base_dir: &Path) -> Result<BenchConfig> {
+    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+        BenchError::Config(ScenarioError::Toml {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        })
+    })?;
+    let root = Section::new("", &table);
+    let name = root.string("name")?.unwrap_or("bench run").to_string();
+    let scenario_ref = root
+        .string("scenario")?
+        .ok_or_else(|| root.missing("scenario", " (a scenario file or preset name)"))?;
+    let scenario_path = base_dir.join(scenario_ref);
+    let scenario = if scenario_path.is_file() {
+        magdamp_scenario::load(&scenario_path.to_string_lossy())?
+    } else {
+        magdamp_scenario::load(scenario_ref)?
+    };
+    let duration = root.or("duration", D::TIME, scenario.simulation.duration)?;
+    if duration <= 0.0 {
+        return Err(bad("duration".into(), "must be positive"));
+    }
+
+    let lp = root.section("loop")?;
+    let rate = lp.or("sample_rate", D::FREQUENCY, 2000.0)?;
+    if rate <= 0.0 {
+        return Err(bad(lp.key("sample_rate"), "must be positive"));
+    }
+    let sample_period = 1.0 / rate;
+    let realtime = lp.boolean("realtime")?.unwrap_or(true);
+    let spin = lp.or("spin", D::TIME, 200e-6)?;
+    let priority = lp.count("priority")?.map(|p| p.clamp(1, 99) as i32);
+    let log_block = lp.count("log_block")?.unwrap_or(1000).max(1) as usize;
+    lp.finish("")?;
+
+    let control_period = scenario.control_period;
+    let ratio = control_period / sample_period;
+    if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) || ratio.round() < 1.0 {
+        return Err(bad(
+            "loop.sample_rate".into(),
+            format!(
+                "the scenario's controller.period ({} s) is not a whole multiple of the sample period ({} s)",
+                control_period, sample_period
+            ),
+        ));
+    }
+    let samples = duration / sample_period;
+    if (samples - samples.round()).abs() > 1e-6 {
+        return Err(bad(
+            "duration".into(),
+            format!("{duration} s is not a whole number of samples at {rate} Hz"),
+        ));
+    }
+    if let ControllerSpec::Pid(p) = &scenario.controller {
+        if p.measure == PidMeasure::Deflection {
+            return Err(bad(
+                "controller.measure".into(),
+                "the bench has one laser, on the body: use body_displacement",
+            ));
+        }
+    }
+
+    let laser = laser(&root.section("laser")?)?;
+    let sensor = sensor(&root.section("sensor")?, base_dir)?;
+    let driver = driver(&root.section("driver")?, &scenario)?;
+    if matches!(sensor, SensorSpec::Virtual) && !matches!(driver, DriverSpec::Virtual { .. }) {
+        return Err(bad(
+            "driver.kind".into(),
+            "the virtual rig is both sensor and driver: with sensor.kind = \"virtual\" use driver.kind = \"virtual\"",
+        ));
+    }
+    if !realtime && !matches!(sensor, SensorSpec::Virtual | SensorSpec::Replay { .. }) {
+        return Err(bad(
+            "loop.realtime".into(),
+            format!(
+                "only the virtual and replay sensors can run faster than real time, not {}",
+                sensor.kind()
+            ),
+        ));
+    }
+    if matches!(sensor, SensorSpec::Virtual) {
+        let h = scenario.simulation.step;
+        let per = sample_period / h;
+        if (per - per.round()).abs() > 1e-9 * per {
+            return Err(bad(
+                "loop.sample_rate".into(),
+                format!("the virtual rig steps at simulation.step = {h} s; the sample period {sample_period} s must be a whole multiple of it"),
+            ));
+        }
+    }
+    if scenario.quarter_car.driver.mode == DriveMode::Force {
+        return Err(bad(
+            "driver.mode".into(),
+            "the bench drives a coil: the scenario's driver.mode must be voltage or current",
+        ));
+    }
+    let range = scenario
+        .quarter_car
+        .driver
+        .command_range(&scenario.quarter_car.coil);
+
+    let sf = root.section("safety")?;
+    let (dmin, dmax) = laser.displacement_range();
+    let safety = Safety {
+        max_command: sf
+            .or("max_command", command_dimension(&scenario), range.1)?
+            .abs(),
+        max_displacement: sf.or("max_displacement", D::LENGTH, 0.9 * dmax.min(-dmin))?,
+        sample_timeout: sf.or("sample_timeout", D::TIME, 20e-3)?,
+        saturation_margin: sf.or("saturation_margin", D::VOLTAGE, 0.01)?,
+    };
+    sf.finish("")?;
+    if safety.max_command > range.1 {
+        return Err(bad(
+            "safety.max_command".into(),
+            format!(
+                "{} exceeds the driver's limit {} {}",
+                safety.max_command,
+                range.1,
+                scenario.quarter_car.driver.mode.unit()
+            ),
+        ));
+    }
+    for (k, v) in [
+        ("safety.max_displacement", safety.max_displacement),
+        ("safety.sample_timeout", safety.sample_timeout),
+    ] {
+        if v <= 0.0 {
+            return Err(bad(k.into(), "must be positive"));
+        }
+    }
+    root.finish("sections: loop, laser, sensor, driver, safety")?;
+    Ok(BenchConfig {
+        name,
+        scenario,
+        duration,
+        sample_period,
+        control_period,
+        realtime,
+        spin,
+        priority,
+        log_block,
+        laser,
+        sensor,
+        driver,
+        safety,
+    })
+}
+
+/// V in voltage mode, A in current mode.
+fn command_dimension(scenario: &Scenario) -> D {
+    match scenario.quarter_car.driver.mode {
+        DriveMode::Current => D::CURRENT,
+        _ => D::VOLTAGE,
+    }
+}
+
+fn laser(s: &Section) -> Result<Laser> {
+    let names: Vec<&str> = LASER_PRESETS.iter().map(|p| p.name).collect();
+    let model = s.string("model")?.unwrap_or("HG-C1030");
+    let mut l = match Laser::preset(model) {
+        Some(l) => l,
+        None if model == "custom" => Laser {
+            model: "custom".into(),
+            scale: s.required("scale", D::LENGTH.div(D::VOLTAGE))?,
+            offset: s.required("offset", D::LENGTH)?,
+            reference: f64::NAN,
+            sign: -1.0,
+            volts_min: 0.0,
+            volts_max: 5.0,
+        },
+        None => {
+            return Err(bad(
+                s.key("model"),
+                format!("\"{model}\" is not one of {}, custom", names.join(", ")),
+            ))
+        }
+    };
+    if model != "custom" {
+        l.scale = s.or("scale", D::LENGTH.div(D::VOLTAGE), l.scale)?;
+        l.offset = s.or("offset", D::LENGTH, l.offset)?;
+    }
+    l.volts_min = s.or("volts_min", D::VOLTAGE, l.volts_min)?;
+    l.volts_max = s.or("volts_max", D::VOLTAGE, l.volts_max)?;
+    let middle = l.offset + l.scale * 0.5 * (l.volts_min + l.volts_max);
+    l.reference = s.or("reference", D::LENGTH, middle)?;
+    l.sign = match s.choice("mount", &[("above", -1.0), ("below", 1.0)])? {
+        Some(v) => v,
+        None => -1.0,
+    };
+    s.finish("")?;
+    if l.scale == 0.0 || l.volts_max <= l.volts_min {
+        return Err(bad(
+            s.key("scale"),
+            "needs a non-zero scale and volts_max > volts_min",
+        ));
+    }
+    Ok(l)
+}
+
+fn peer(s: &Section) -> Result<ModbusPeer> {
+    let link = match s.choice("transport", &[("tcp", 0), ("rtu", 1)])? {
+        Some(0) => {
+            let text = s
+                .string("address")?
+                .ok_or_else(|| s.missing("address", " (host:port)"))?;
+            let address = text
+                .parse()
+                .map_err(|e| bad(s.key("address"), format!("\"{text}\": {e}")))?;
+            Link::Tcp { address }
+        }
+        Some(_) => Link::Rtu {
+            port: s
+                .string("port")?
+                .ok_or_else(|| s.missing("port", " (e.g. /dev/ttyUSB0)"))?
+                .to_string(),
+            baud: s.count("baud")?.unwrap_or(9600) as u32,
+            parity: s
+                .choice(
+                    "parity",
+                    &[
+                        ("none", Parity::None),
+                        ("even", Parity::Even),
+                        ("odd", Parity::Odd),
+                    ],
+                )?
+                .unwrap_or(Parity::Even),
+            stop_bits: match s.count("stop_bits")?.unwrap_or(1) {
+                1 => 1,
+                2 => 2,
+                n => return Err(bad(s.key("stop_bits"), format!("{n}: must be 1 or 2"))),
+            },
+        },
+        None => return Err(s.missing("transport", " (\"tcp\" or \"rtu\")").into()),
+    };
+    let unit = s.count("unit")?.unwrap_or(1);
+    if unit > 247 {
+        return Err(bad(s.key("unit"), "a Modbus unit address is 0-247"));
+    }
+    let timeout = s.or("timeout", D::TIME, 0.1)?;
+    if timeout <= 0.0 {
+        return Err(bad(s.key("timeout"), "must be positive"));
+    }
+    Ok(ModbusPeer {
+        link,
+        unit: unit as u8,
+        timeout,
+    })
+}
+
+fn driver(s: &Section, scenario: &Scenario) -> Result<DriverSpec> {
+    let spec = match s.choice("kind", &[("virtual", 0), ("aqmd", 1)])? {
+        Some(0) => DriverSpec::Virtual {
+            round_trip: s.or("round_trip", D::TIME, 0.0)?,
+        },
+        Some(_) => {
+            let peer = peer(s)?;
+            let mode = scenario.quarter_car.driver.mode;
+            let default_scale = match mode {
+                DriveMode::Current => 10.0, // AQMD3610NS rated current
+                _ => scenario.quarter_car.driver.max_voltage,
+            };
+            let full_scale = s.or("full_scale", command_dimension(scenario), default_scale)?;
+            let watchdog = s.or("watchdog", D::TIME, 0.5)?;
+            if !(0.1..=25.5).contains(&watchdog) {
+                return Err(bad(
+                    s.key("watchdog"),
+                    format!("{watchdog} s: register 0x008E holds 0.1-25.5 s (0 would disarm it)"),
+                ));
+            }
+            let keepalive = s.or("keepalive", D::TIME, watchdog / 4.0)?;
+            if keepalive <= 0.0 || keepalive >= watchdog {
+                return Err(bad(
+                    s.key("keepalive"),
+                    "must be positive and shorter than driver.watchdog",
+                ));
+            }
+            let startup_writes = match s.has("startup_writes") {
+                false => Vec::new(),
+                true => startup_writes(s)?,
+            };
+            DriverSpec::Aqmd(AqmdConfig {
+                peer,
+                mode,
+                full_scale: full_scale.abs(),
+                watchdog,
+                keepalive,
+                read_current: s.boolean("read_current")?.unwrap_or(true),
+                startup_writes,
+            })
+        }
+        None => return Err(s.missing("kind", " (\"virtual\" or \"aqmd\")").into()),
+    };
+    s.finish("")?;
+    Ok(spec)
+}
+
+fn startup_writes(s: &Section) -> Result<Vec<(u16, u16)>> {
+    let key = s.key("startup_writes");
+    let err = || {
+        bad(
+            key.clone(),
+            "an array of [register, value] pairs of whole numbers 0-65535",
+        )
+    };
+    let raw = s.raw("startup_writes").ok_or_else(err)?;
+    let list = raw.as_array().ok_or_else(err)?;
+    list.iter()
+        .map(|pair| {
+            let p = pair.as_array().filter(|p| p.len() == 2).ok_or_else(err)?;
+            let n = |v: &toml::Value| {
+                v.as_integer()
+                    .filter(|i| (0..=65535).contains(i))
+                    .map(|i| i as u16)
+                    .ok_or_else(err)
+            };
+            Ok((n(&p[0])?, n(&p[1])?))
+        })
+        .collect()
+}
+
+/// The `Range` code of `sensor.range`.
+fn uldaq_range(s: &Section) -> Result<i32> {
+    let text = s.string("range")?.unwrap_or("bip5v");
+    let ranges = crate::sensor::uldaq::RANGES;
+    ranges
+        .iter()
+        .find(|(name, _)| *name == text)
+        .map(|(_, code)| *code)
+        .ok_or_else(|| {
+            let names: Vec<String> = ranges.iter().map(|(n, _)| format!("\"{n}\"")).collect();
+            bad(
+                s.key("range"),
+                format!("\"{text}\" is not one of {}", names.join(", ")),
+            )
+        })
+}
+
+fn sensor(s: &Section, base_dir: &Path) -> Result<SensorSpec> {
+    let spec = match s.choice(
+        "kind",
+        &[("virtual", 0), ("uldaq", 1), ("modbus", 2), ("replay", 3)],
+    )? {
+        Some(0) => SensorSpec::Virtual,
+        Some(1) => SensorSpec::Uldaq {
+            library: s.string("library")?.unwrap_or("libuldaq.so.1").to_string(),
+            device: s.count("device")?.unwrap_or(0) as usize,
+            channel: s.count("channel")?.unwrap_or(0) as i32,
+            range: uldaq_range(s)?,
+        },
+        Some(2) => SensorSpec::Modbus {
+            peer: peer(s)?,
+            register: s.count("register")?.unwrap_or(0).min(65535) as u16,
+            input_registers: s
+                .choice("registers", &[("input", true), ("holding", false)])?
+                .unwrap_or(true),
+            volts_per_count: s
+                .number("volts_per_count")?
+                .ok_or_else(|| s.missing("volts_per_count", ""))?,
+            offset_volts: s.or("offset_volts", D::VOLTAGE, 0.0)?,
+            signed: s.boolean("signed")?.unwrap_or(false),
+        },
+        Some(_) => SensorSpec::Replay {
+            path: base_dir.join(
+                s.string("path")?
+                    .ok_or_else(|| s.missing("path", " (a CSV of laser volts)"))?,
+            ),
+            time_column: s.string("time_column")?.unwrap_or("t_s").to_string(),
+            volts_column: s.string("volts_column")?.unwrap_or("volts").to_string(),
+        },
+        None => {
+            return Err(s
+                .missing(
+                    "kind",
+                    " (\"virtual\", \"uldaq\", \"modbus\" or \"replay\")",
+                )
+                .into())
+        }
+    };
+    s.finish("")?;
+    Ok(spec)
+}

@@ -1,0 +1,476 @@
+//! The bench loop: samples at the sensor rate, checks every sample, runs the controller at the
+//! control rate and hands the latest command to the actuator task.
+//!
+//! Safety is the loop's, not the controller's: hard command limits; a sample watchdog;
+//! saturated or out-of-range readings; a controller returning a non-finite command; a link
+//! fault; SIGINT/SIGTERM; a log that cannot keep up. Each is a latching fallback: the command
+//! goes to zero at once, the run stops, the actuator sends zero and the logs are flushed. The
+//! driver's own watchdog (armed at start-up) turns the coil off if magdamp itself dies.
+
+use crate::actuator::Actuator;
+use crate::config::{BenchConfig, DriverSpec, SensorSpec};
+use crate::driver::{AqmdDriver, CoilDriver};
+use crate::error::{BenchError, Result};
+use crate::log::{self, LogRecord, LogSettings, Logger};
+use crate::sensor::{ModbusSensor, ReplaySensor, Sensor, UldaqSensor, VirtualDriver, VirtualRig};
+use crate::summary::{self, BenchSummary, Fallback, Percentiles};
+use magdamp_core::sensors::{Sensors, Truth};
+use magdamp_core::{DriveMode, SensorConfig};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// The files a bench run writes into its directory.
+pub const OUTPUTS: [&str; 3] = ["log.csv", "summary.json", "timeseries.csv"];
+
+/// A finished run: its summary (also in `summary.json`).
+#[derive(Clone, Debug)]
+pub struct BenchReport {
+    /// The summary.
+    pub summary: BenchSummary,
+}
+
+impl BenchReport {
+    /// Whether a safety fallback stopped the run (a signal is not a fault).
+    pub fn faulted(&self) -> bool {
+        self.summary.stopped_by == "fallback"
+    }
+}
+
+/// Sensor and driver for a configuration.
+pub fn backends(config: &BenchConfig) -> Result<(Box<dyn Sensor>, Box<dyn CoilDriver>)> {
+    let sensor: Box<dyn Sensor>;
+    let driver: Box<dyn CoilDriver>;
+    match (&config.sensor, &config.driver) {
+        (SensorSpec::Virtual, DriverSpec::Virtual { round_trip }) => {
+            let (rig, d) = VirtualRig::new(
+                &config.scenario,
+                config.duration,
+                config.sample_period,
+                &config.laser,
+                *round_trip,
+            )?;
+            sensor = Box::new(rig);
+            driver = Box::new(d);
+        }
+        (s, d) => {
+            sensor = match s {
+                SensorSpec::Uldaq {
+                    library,
+                    device,
+                    channel,
+                    range,
+                } => Box::new(UldaqSensor::new(library, *device, *channel, *range)),
+                SensorSpec::Modbus { .. } => Box::new(ModbusSensor::new(s.clone())?),
+                SensorSpec::Replay {
+                    path,
+                    time_column,
+                    volts_column,
+                } => Box::new(ReplaySensor::load(
+                    path,
+                    time_column,
+                    volts_column,
+                    config.sample_period,
+                    config.duration,
+                )?),
+                SensorSpec::Virtual => unreachable!("checked by the configuration"),
+            };
+            driver = match d {
+                DriverSpec::Aqmd(a) => Box::new(AqmdDriver::new(a.clone())),
+                DriverSpec::Virtual { round_trip } => Box::new(VirtualDriver::sink(*round_trip)),
+            };
+        }
+    }
+    Ok((sensor, driver))
+}
+
+/// Sleeps until `spin` before `deadline`, then spins to it.
+#[inline]
+fn wait_until(deadline: Instant, spin: Duration) {
+    loop {
+        let now = Instant::now();
+        if now >= deadline {
+            return;
+        }
+        let left = deadline - now;
+        if left > spin {
+            std::thread::sleep(left - spin);
+        } else {
+            std::hint::spin_loop();
+        }
+    }
+}
+
+/// Asks for a fine timer and, if configured, real-time scheduling; says what it got.
+fn tune_thread(priority: Option<i32>) -> Vec<String> {
+    let mut notes = Vec::new();
+    // SAFETY: prctl(PR_SET_TIMERSLACK) and sched_setscheduler on the calling thread take plain
+    // integers and a pointer to a local struct.
+    unsafe {
+        libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong);
+        if let Some(p) = priority {
+            let param = libc::sched_param { sched_priority: p };
+            if libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) != 0 {
+                notes.push(format!(
+                    "SCHED_FIFO priority {p} refused ({}): running with normal scheduling",
+                    std::io::Error::last_os_error()
+                ));
+            }
+        }
+    }
+    notes
+}
+
+/// Signal flags (SIGINT, SIGTERM), unregistered when dropped.
+struct Signals {
+    ids: Vec<signal_hook::SigId>,
+    flags: [(Arc<AtomicBool>, &'static str); 2],
+}
+
+impl Signals {
+    fn register() -> Result<Signals> {
+        let flags = [
+            (Arc::new(AtomicBool::new(false)), "SIGINT"),
+            (Arc::new(AtomicBool::new(false)), "SIGTERM"),
+        ];
+        let mut ids = Vec::new();
+        for ((flag, name), signal) in flags
+            .iter()
+            .zip([signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM])
+        {
+            ids.push(
+                signal_hook::flag::register(signal, flag.clone())
+                    .map_err(|e| BenchError::device(format!("{name} handler"), e))?,
+            );
+        }
+        Ok(Signals { ids, flags })
+    }
+
+    #[inline]
+    fn raised(&self) -> Option<&'static str> {
+        self.flags
+            .iter()
+            .find(|(f, _)| f.load(Ordering::Relaxed))
+            .map(|(_, n)| *n)
+    }
+}
+
+impl Drop for Signals {
+    fn drop(&mut self) {
+        for id in self.ids.drain(..) {
+            signal_hook::low_level::unregister(id);
+        }
+    }
+}
+
+/// Progress callback: (seconds run, seconds planned).
+pub type Progress<'a> = &'a mut dyn FnMut(f64, f64);
+
+/// Runs the bench: writes `out/log.csv`, `out/summary.json` and, for the virtual rig,
+/// `out/timeseries.csv`. Returns the report; a run stopped by a fallback is still `Ok` (see
+/// [`BenchReport::faulted`]).
+pub fn run(config: &BenchConfig, out: &Path, progress: Progress) -> Result<BenchReport> {
+    std::fs::create_dir_all(out).map_err(|e| BenchError::io(out, e))?;
+    let stale: Vec<_> = OUTPUTS.iter().map(|f| out.join(f)).collect();
+    magdamp_scenario::output::clear(&stale)?;
+
+    let signals = Signals::register()?;
+    let (mut sensor, mut driver) = backends(config)?;
+    let scenario = &config.scenario;
+    let qc = &scenario.quarter_car;
+    let range = qc.driver.command_range(&qc.coil);
+    let mut controller = scenario.controller.build(config.control_period, range)?;
+
+    // Start-up: the driver first (coil off, mode, watchdog), then the sensor.
+    if let Err(e) = driver.start() {
+        let _ = driver.shutdown();
+        return Err(e);
+    }
+    if let Err(e) = sensor.start(config.sample_period) {
+        let _ = driver.shutdown();
+        return Err(e);
+    }
+    let keepalive = match &config.driver {
+        DriverSpec::Aqmd(a) => Some(a.keepalive),
+        DriverSpec::Virtual { .. } => None,
+    };
+    let driver_name = driver.describe();
+    let sensor_name = sensor.describe();
+    let mut actuator = Actuator::spawn(driver, keepalive, !config.realtime)?;
+    let virtual_rig = matches!(config.sensor, SensorSpec::Virtual);
+    let logger = Logger::start(
+        LogSettings {
+            path: out.join("log.csv"),
+            timeseries: virtual_rig.then(|| out.join("timeseries.csv")),
+            block: config.log_block,
+            duration: config.duration,
+            sample_period: config.sample_period,
+            window: scenario.simulation.window,
+            resistance: qc.coil.resistance,
+            scenario: scenario.name.clone(),
+            seed: scenario.simulation.seed,
+            voltage_mode: qc.driver.mode == DriveMode::Voltage,
+        },
+        1 << 16,
+    );
+    let mut logger = match logger {
+        Ok(l) => l,
+        Err(e) => {
+            actuator.finish();
+            sensor.stop();
+            return Err(e);
+        }
+    };
+
+    let notes = if config.realtime {
+        tune_thread(config.priority)
+    } else {
+        Vec::new()
+    };
+    for n in &notes {
+        eprintln!("magdamp bench: {n}");
+    }
+
+    // The controller's measurement: the laser's displacement, velocities from the scenario's
+    // filtered difference. Quantisation, noise and latency are the real sensor's own.
+    let mut estimate = Sensors::new(
+        SensorConfig {
+            velocity_filter: scenario.sensors.velocity_filter,
+            ..SensorConfig::default()
+        },
+        config.control_period,
+        scenario.simulation.seed,
+    );
+    let ts = config.sample_period;
+    let last = (config.duration / ts).round() as u64;
+    let per_control = (config.control_period / ts).round() as u64;
+    let period = Duration::from_secs_f64(ts);
+    let spin = Duration::from_secs_f64(config.spin.max(0.0));
+    let timeout = Duration::from_secs_f64(config.safety.sample_timeout);
+    let laser = &config.laser;
+    let safety = &config.safety;
+    let paced = sensor.paced();
+
+    let capacity = last as usize + 1;
+    let mut lateness = Vec::with_capacity(capacity);
+    let mut period_error = Vec::with_capacity(capacity);
+    let mut compute = Vec::with_capacity(capacity);
+    let mut missed = 0u64;
+    let mut fallback: Option<(u64, String, Instant)> = None;
+    let mut stopped_by = "end of run".to_string();
+    let mut command = 0.0f64;
+    let mut wanted = 0.0f64;
+    let mut previous_start: Option<Instant> = None;
+    let mut ran = 0.0;
+    let progress_every = (1.0 / ts).round().max(1.0) as u64;
+
+    let start = Instant::now() + Duration::from_millis(2);
+    for n in 0..=last {
+        let due = start + period * n as u32;
+        if config.realtime && !paced {
+            wait_until(due, spin);
+        }
+        let woke = Instant::now();
+        let late = woke.saturating_duration_since(due);
+        if config.realtime {
+            lateness.push(late.as_secs_f64());
+            if let Some(p) = previous_start {
+                period_error.push(((woke - p).as_secs_f64() - ts).abs());
+            }
+        }
+        previous_start = Some(woke);
+        let t = n as f64 * ts;
+        ran = t;
+        let mut flags = 0u32;
+        let mut cause: Option<String> = None;
+
+        if let Some(sig) = signals.raised() {
+            stopped_by = sig.to_string();
+            cause = Some(format!("{sig} received"));
+        } else if let Some(f) = actuator.fault() {
+            cause = Some(format!("driver link: {f}"));
+        } else if config.realtime && !paced && late > timeout {
+            cause = Some(format!(
+                "watchdog: no fresh sample for {:.1} ms (limit {:.1} ms)",
+                late.as_secs_f64() * 1e3,
+                timeout.as_secs_f64() * 1e3
+            ));
+        }
+        let mut volts = f64::NAN;
+        let mut disp = f64::NAN;
+        let mut road = f64::NAN;
+        if cause.is_none() {
+            match sensor.sample(n, due + timeout) {
+                Err(e) => cause = Some(format!("sensor: {e}")),
+                Ok(None) => {
+                    flags |= log::FLAG_NO_SAMPLE;
+                    cause = Some(format!(
+                        "watchdog: no fresh sample within {:.1} ms",
+                        timeout.as_secs_f64() * 1e3
+                    ));
+                }
+                Ok(Some(r)) => {
+                    volts = r.volts;
+                    road = r.road.unwrap_or(f64::NAN);
+                    disp = laser.displacement(volts);
+                    if !volts.is_finite() {
+                        cause = Some("sensor: non-finite reading".into());
+                    } else if volts <= laser.volts_min + safety.saturation_margin
+                        || volts >= laser.volts_max - safety.saturation_margin
+                    {
+                        flags |= log::FLAG_SATURATED;
+                        cause = Some(format!(
+                            "saturated reading: {volts:.4} V at the laser's rail ({} to {} V)",
+                            laser.volts_min, laser.volts_max
+                        ));
+                    } else if disp.abs() > safety.max_displacement {
+                        flags |= log::FLAG_OUT_OF_RANGE;
+                        cause = Some(format!(
+                            "out of range: body displacement {:.3} mm beyond ±{:.3} mm",
+                            disp * 1e3,
+                            safety.max_displacement * 1e3
+                        ));
+                    }
+                }
+            }
+        }
+        if cause.is_none() && n % per_control == 0 && n < last {
+            flags |= log::FLAG_CONTROL;
+            let m = estimate.measure(&Truth {
+                time: t,
+                body_disp: disp,
+                wheel_disp: f64::NAN,
+                road: f64::NAN,
+                body_acc: f64::NAN,
+            });
+            let u = controller.update(&m);
+            wanted = controller.wanted_force().unwrap_or(0.0);
+            if !u.is_finite() {
+                cause = Some(format!("controller error: non-finite command {u}"));
+            } else {
+                let limited = u.clamp(-safety.max_command, safety.max_command);
+                if limited != u {
+                    flags |= log::FLAG_LIMITED;
+                }
+                command = limited;
+                actuator.set(command);
+            }
+        }
+        if let Some(c) = cause {
+            command = 0.0;
+            actuator.set(0.0);
+            flags |= log::FLAG_FALLBACK;
+            if stopped_by == "end of run" {
+                stopped_by = "fallback".into();
+            }
+            fallback = Some((n, c, Instant::now()));
+        }
+        let truth = sensor.truth().map(|mut row| {
+            row.force_wanted_n = wanted + 0.0;
+            row
+        });
+        let done = Instant::now();
+        let work = done - woke;
+        if config.realtime {
+            compute.push(work.as_secs_f64());
+            if done > due + period {
+                missed += 1;
+                flags |= log::FLAG_MISSED;
+            }
+        }
+        let pushed = logger.push(LogRecord {
+            n,
+            t_s: t,
+            volts,
+            body_disp_m: disp,
+            command,
+            command_sent: actuator.sent(),
+            coil_current_a: actuator.current(),
+            flags,
+            late_us: (late.as_secs_f64() * 1e6) as f32,
+            compute_us: (work.as_secs_f64() * 1e6) as f32,
+            road_m: road,
+            truth,
+        });
+        if !pushed && fallback.is_none() {
+            actuator.set(0.0);
+            stopped_by = "fallback".into();
+            fallback = Some((
+                n,
+                "log: the ring buffer is full (the disk cannot keep up); this sample is not logged"
+                    .into(),
+                Instant::now(),
+            ));
+        }
+        if fallback.is_some() {
+            break;
+        }
+        if n % progress_every == 0 {
+            progress(t, config.duration);
+        }
+    }
+    let link = actuator.finish();
+    sensor.stop();
+    let log = logger.finish()?;
+    drop(signals);
+
+    let fallbacks: Vec<Fallback> = fallback
+        .into_iter()
+        .map(|(n, cause, at)| Fallback {
+            time_s: n as f64 * ts,
+            sample: n,
+            cause,
+            coil_off_after_ms: link
+                .zero_since
+                .filter(|_| link.zero_confirmed)
+                .map(|z| z.saturating_duration_since(at).as_secs_f64() * 1e3),
+        })
+        .collect();
+    let mut round_trips = link.round_trips.clone();
+    let completed = fallbacks.is_empty() && stopped_by == "end of run";
+    let summary = BenchSummary {
+        name: config.name.clone(),
+        scenario: scenario.name.clone(),
+        seed: scenario.simulation.seed,
+        sensor: sensor_name,
+        driver: driver_name,
+        duration_s: config.duration,
+        ran_s: ran,
+        completed,
+        stopped_by,
+        sample_rate_hz: 1.0 / ts,
+        control_rate_hz: 1.0 / config.control_period,
+        measured: summary::Measured::from_summary(&log.measured, log.power_measured),
+        rig: log.truth.clone(),
+        timing: summary::Timing {
+            period_error_us: Percentiles::of(&mut period_error, 1e6),
+            lateness_us: Percentiles::of(&mut lateness, 1e6),
+            compute_us: Percentiles::of(&mut compute, 1e6),
+            missed_deadlines: missed,
+            ticks: compute.len() as u64,
+            realtime: config.realtime,
+        },
+        link: summary::Link {
+            round_trip_ms: Percentiles::of(&mut round_trips, 1e3),
+            commands_handed_over: link.handed_over,
+            commands_sent: link.sent,
+            commands_coalesced: link.coalesced,
+            keepalives: link.keepalives,
+            zero_confirmed: link.zero_confirmed,
+            fault: link.fault.clone(),
+        },
+        fallbacks,
+        log: summary::LogInfo {
+            file: "log.csv".into(),
+            rows: log.rows,
+            blocks: log.blocks,
+            error: log.error.clone(),
+        },
+    };
+    magdamp_scenario::output::write_json(&out.join("summary.json"), &summary)?;
+    if let Some(e) = &log.error {
+        return Err(BenchError::io(out.join("log.csv"), e));
+    }
+    Ok(BenchReport { summary })
+}

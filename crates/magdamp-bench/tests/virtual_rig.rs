@@ -1,0 +1,164 @@
+//! The virtual rig and the loop's safety, without any peer: as fast as possible, so these are
+//! deterministic.
+
+use magdamp_bench::config::from_toml_str;
+use magdamp_bench::log::{
+    read_log, FLAG_CONTROL, FLAG_FALLBACK, FLAG_OUT_OF_RANGE, FLAG_SATURATED,
+};
+use magdamp_core::{simulate, TimeSeries};
+use std::path::Path;
+
+fn config(extra: &str) -> magdamp_bench::BenchConfig {
+    let text = format!(
+        "scenario = \"bench\"\n{extra}\n[loop]\nrealtime = false\n[sensor]\nkind = \"virtual\"\n[driver]\nkind = \"virtual\"\n"
+    );
+    from_toml_str(&text, "test", Path::new(".")).unwrap()
+}
+
+fn column(rows: &[Vec<String>], header: &[String], name: &str) -> Vec<f64> {
+    let i = header.iter().position(|h| h == name).unwrap();
+    rows.iter()
+        .map(|r| r[i].parse::<f64>().unwrap_or(f64::NAN))
+        .collect()
+}
+
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    read_log(path).unwrap()
+}
+
+#[test]
+fn virtual_rig_as_fast_as_possible_matches_magdamp_run_within_the_quantisation() {
+    let cfg = config("duration = \"4 s\"");
+    let dir = tempfile::tempdir().unwrap();
+    let report = magdamp_bench::run(&cfg, dir.path(), &mut |_, _| {}).unwrap();
+    assert!(report.summary.completed);
+
+    let mut scenario = cfg.scenario.clone();
+    scenario.simulation.duration = 4.0;
+    let mut sim = TimeSeries::default();
+    let sim_summary = simulate(&scenario, &mut sim).unwrap();
+
+    let (header, rows) = read_csv(&dir.path().join("timeseries.csv"));
+    assert_eq!(rows.len(), sim.rows.len());
+    let body = column(&rows, &header, "body_disp_m");
+    let volts = column(&rows, &header, "coil_voltage_v");
+    let q = scenario.sensors.quantization;
+    assert!(q > 0.0);
+    let worst = body
+        .iter()
+        .zip(&sim.rows)
+        .map(|(b, r)| (b - r.body_disp_m).abs())
+        .fold(0.0, f64::max);
+    assert!(worst <= q, "body displacement differs by {worst} m > {q} m");
+    // The commands are the controller's on (nearly) the same readings.
+    let dv = volts
+        .iter()
+        .zip(&sim.rows)
+        .map(|(v, r)| (v - r.coil_voltage_v).abs())
+        .fold(0.0, f64::max);
+    let gain = 5000.0; // the preset's kp, V/m: one quantum of reading is kp·q volts
+    assert!(dv <= gain * q, "coil voltage differs by {dv} V");
+    // The rig's metrics are the simulation's.
+    let rig = report.summary.rig.as_ref().unwrap();
+    let rel = (rig.whole.body_disp_m.rms - sim_summary.whole.body_disp_m.rms).abs()
+        / sim_summary.whole.body_disp_m.rms;
+    assert!(rel < 1e-3, "RMS differs by {rel}");
+    // The laser's reading is the truth within its resolution.
+    let m = report.summary.measured.body_disp_m.rms;
+    assert!((m - rig.whole.body_disp_m.rms).abs() <= q);
+
+    // Every sample is in the log, in order, with the control ticks flagged.
+    let (lh, lrows) = read_csv(&dir.path().join("log.csv"));
+    assert_eq!(lrows.len(), 8001);
+    let n = column(&lrows, &lh, "n");
+    assert!(n.iter().enumerate().all(|(i, v)| *v == i as f64));
+    let flags = column(&lrows, &lh, "flags");
+    assert!(flags[..8000]
+        .iter()
+        .all(|f| (*f as u32) & FLAG_CONTROL != 0));
+}
+
+#[test]
+fn out_of_range_reading_turns_the_coil_off_at_that_sample_and_stops() {
+    let cfg = config("duration = \"4 s\"\n[safety]\nmax_displacement = \"0.5 mm\"");
+    let dir = tempfile::tempdir().unwrap();
+    let report = magdamp_bench::run(&cfg, dir.path(), &mut |_, _| {}).unwrap();
+    let s = &report.summary;
+    assert!(report.faulted() && !s.completed);
+    assert_eq!(s.fallbacks.len(), 1);
+    let f = &s.fallbacks[0];
+    assert!(f.cause.contains("out of range"), "{}", f.cause);
+    assert!(s.link.zero_confirmed);
+    let (h, rows) = read_csv(&dir.path().join("log.csv"));
+    // The log is complete up to and including the faulty sample.
+    assert_eq!(rows.len() as u64, f.sample + 1);
+    let disp = column(&rows, &h, "body_disp_m");
+    let command = column(&rows, &h, "command");
+    let flags = column(&rows, &h, "flags");
+    let last = rows.len() - 1;
+    assert!(disp[last].abs() > 0.5e-3);
+    assert!(disp[..last].iter().all(|d| d.abs() <= 0.5e-3));
+    assert_eq!(command[last], 0.0);
+    assert!(command[..last].iter().any(|c| *c != 0.0));
+    let fl = flags[last] as u32;
+    assert!(fl & FLAG_FALLBACK != 0 && fl & FLAG_OUT_OF_RANGE != 0);
+    // Coil off within one control period of the faulty sample.
+    let off = f.coil_off_after_ms.expect("zero acknowledged");
+    assert!(off <= cfg.control_period * 1e3, "coil off after {off} ms");
+}
+
+#[test]
+fn saturated_replayed_reading_falls_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("volts.csv");
+    // 1 s of readings, hitting the 5 V rail at 0.6 s.
+    let mut text = String::from("t_s,volts\n");
+    for k in 0..=1000 {
+        let t = k as f64 * 1e-3;
+        let v = if t < 0.6 {
+            2.5 + 0.5 * (6.0 * t).sin()
+        } else {
+            5.0
+        };
+        text.push_str(&format!("{t},{v}\n"));
+    }
+    std::fs::write(&csv, text).unwrap();
+    let text = format!(
+        "scenario = \"bench\"\nduration = \"1 s\"\n[loop]\nrealtime = false\n[sensor]\nkind = \"replay\"\npath = \"{}\"\n[driver]\nkind = \"virtual\"\n",
+        csv.display()
+    );
+    let cfg = from_toml_str(&text, "test", dir.path()).unwrap();
+    let out = dir.path().join("out");
+    let report = magdamp_bench::run(&cfg, &out, &mut |_, _| {}).unwrap();
+    let f = &report.summary.fallbacks[0];
+    assert!(f.cause.contains("saturated"), "{}", f.cause);
+    // The first sample at the rail is the one at 0.6 s.
+    assert!((f.time_s - 0.6).abs() < 1e-9, "{}", f.time_s);
+    let (h, rows) = read_csv(&out.join("log.csv"));
+    assert_eq!(rows.len() as u64, f.sample + 1);
+    let flags = column(&rows, &h, "flags");
+    assert!((flags[rows.len() - 1] as u32) & FLAG_SATURATED != 0);
+    assert_eq!(column(&rows, &h, "command")[rows.len() - 1], 0.0);
+    assert!(report.summary.rig.is_none() && !out.join("timeseries.csv").exists());
+}
+
+#[test]
+fn configuration_errors_name_the_key() {
+    let cases = [
+        ("scenario = \"bench\"\n[sensor]\nkind = \"virtual\"\n[driver]\nkind = \"virtual\"\n[laser]\nmodel = \"HG-X\"\n", "laser.model"),
+        ("scenario = \"bench\"\n[sensor]\nkind = \"virtual\"\n[driver]\nkind = \"virtual\"\nspeed = 3\n", "driver.speed"),
+        ("scenario = \"bench\"\n[sensor]\nkind = \"virtual\"\n", "driver.kind"),
+        ("scenario = \"bench\"\n[sensor]\nkind = \"virtual\"\n[driver]\nkind = \"aqmd\"\ntransport = \"tcp\"\naddress = \"127.0.0.1:1502\"\n", "driver.kind"),
+        ("scenario = \"bench\"\n[loop]\nsample_rate = \"3 kHz\"\n[sensor]\nkind = \"virtual\"\n[driver]\nkind = \"virtual\"\n", "loop.sample_rate"),
+        ("scenario = \"bench\"\n[sensor]\nkind = \"virtual\"\n[driver]\nkind = \"virtual\"\n[safety]\nmax_command = \"2 A\"\n", "safety.max_command"),
+        ("scenario = \"bench\"\n[sensor]\nkind = \"uldaq\"\n[driver]\nkind = \"aqmd\"\ntransport = \"tcp\"\naddress = \"127.0.0.1:1502\"\nwatchdog = \"40 s\"\n", "driver.watchdog"),
+        ("scenario = \"nope\"\n[sensor]\nkind = \"virtual\"\n[driver]\nkind = \"virtual\"\n", "nope"),
+    ];
+    for (text, key) in cases {
+        let err = from_toml_str(text, "test", Path::new("."))
+            .map(|_| ())
+            .unwrap_err();
+        assert!(err.is_bad_input(), "{err}");
+        assert!(err.to_string().contains(key), "{key}: {err}");
+    }
+}
