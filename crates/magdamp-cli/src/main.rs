@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 mod bench;
+mod controllers;
 mod linear;
 mod paper;
 mod table;
@@ -77,6 +78,9 @@ enum Command {
     Tune(tune::TuneArgs),
     /// Run the shaker rig (real or virtual) closed-loop at the sensor rate, or check its links.
     Bench(bench::BenchArgs),
+    /// Passive, PID, skyhook, groundhook, hybrid, LQR and tuned gains on the same plant and road
+    /// seeds: DIR/comparison.csv, .md, .json and DIR/controllers.{svg,png}.
+    Controllers(controllers::ControllersArgs),
     /// List the embedded presets.
     Presets,
     /// Print a preset as TOML that `run` accepts back.
@@ -140,6 +144,7 @@ fn execute(command: Command) -> Result<()> {
         Command::Linear(args) => linear::run(&args),
         Command::Tune(args) => tune::run(&args),
         Command::Bench(args) => bench::execute(args),
+        Command::Controllers(args) => controllers::run(&args),
         Command::Presets => {
             for p in &PRESETS {
                 println!("{:<8} {}", p.name, p.description);

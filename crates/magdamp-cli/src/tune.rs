@@ -79,7 +79,7 @@ pub struct TuneArgs {
 
 /// A tuned parameter.
 #[derive(Clone, Debug, Serialize)]
-struct Param {
+pub(crate) struct Param {
     name: &'static str,
     unit: &'static str,
     /// Searched as `ln(value)` (positive gains and scales) or as the value (signed PID gains).
@@ -105,7 +105,7 @@ fn pid_unit(mode: DriveMode, what: &str) -> &'static str {
 }
 
 /// The parameters of the scenario's controller and where the search starts.
-fn params(scenario: &Scenario) -> Result<Vec<Param>> {
+pub(crate) fn params(scenario: &Scenario) -> Result<Vec<Param>> {
     let log = |name, unit, start: f64| Param {
         name,
         unit,
@@ -204,7 +204,7 @@ fn apply(spec: &ControllerSpec, names: &[&str], values: &[f64]) -> ControllerSpe
 
 /// Mean metrics of one controller over the seeds.
 #[derive(Clone, Debug, Serialize)]
-struct Evaluation {
+pub(crate) struct Evaluation {
     /// The objective per seed.
     objective_per_seed: Vec<f64>,
     /// Mean objective.
@@ -259,7 +259,7 @@ fn evaluate(
 
 /// One point of the search.
 #[derive(Clone, Debug, Serialize)]
-struct Record {
+pub(crate) struct Record {
     evaluation: usize,
     values: Vec<f64>,
     /// `None` when the run failed (diverged, or the LQR design failed).
@@ -479,6 +479,121 @@ fn outputs(dir: &Path) -> Vec<PathBuf> {
         .collect()
 }
 
+/// The outcome of a search.
+pub(crate) struct Optimised {
+    params: Vec<Param>,
+    passive: Evaluation,
+    start: Record,
+    best: Record,
+    history: Vec<Record>,
+    iterations: u64,
+    termination: String,
+}
+
+impl Optimised {
+    /// The tuned controller.
+    pub(crate) fn controller(&self, base: &ControllerSpec) -> ControllerSpec {
+        let names: Vec<&str> = self.params.iter().map(|p| p.name).collect();
+        apply(base, &names, &self.best.values)
+    }
+
+    /// `name = value unit` of the tuned parameters.
+    pub(crate) fn describe(&self) -> String {
+        self.params
+            .iter()
+            .zip(&self.best.values)
+            .map(|(p, v)| format!("{} = {v:.4e} {}", p.name, p.unit))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// Searches the gains of `scenario`'s controller from `params`' start values.
+pub(crate) fn optimise(
+    scenario: &Scenario,
+    params: Vec<Param>,
+    objective: Objective,
+    seeds: &[u64],
+    limits: (Option<f64>, Option<f64>),
+    max_iterations: u64,
+) -> Result<Optimised> {
+    let seeds = seeds.to_vec();
+    let passive =
+        evaluate(scenario, &ControllerSpec::Passive, &seeds, objective).context("passive runs")?;
+
+    let bar = indicatif::ProgressBar::new_spinner().with_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} tune: {pos} evaluations, {elapsed} — {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+    );
+    let problem = Problem {
+        base: scenario,
+        params: &params,
+        names: params.iter().map(|p| p.name).collect(),
+        seeds: seeds.clone(),
+        objective: objective,
+        limits,
+        reference: passive.objective.max(f64::MIN_POSITIVE),
+        history: Mutex::new(Vec::new()),
+        cache: Mutex::new(std::collections::HashMap::new()),
+        bar: bar.clone(),
+    };
+    let start_theta: Vec<f64> = params
+        .iter()
+        .map(|p| if p.log { p.start.ln() } else { p.start })
+        .collect();
+    let start = problem.record(problem.values(&start_theta));
+    problem
+        .cache
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .insert(
+            start.values.iter().map(|v| v.to_bits()).collect(),
+            start.cost,
+        );
+    if let Some(err) = &start.error {
+        bail!("the starting gains fail: {err}");
+    }
+    let mut simplex = vec![start_theta.clone()];
+    for (i, p) in params.iter().enumerate() {
+        let mut v = start_theta.clone();
+        v[i] += p.step;
+        simplex.push(v);
+    }
+    let solver = NelderMead::new(simplex)
+        .with_sd_tolerance(1e-9 * problem.reference)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let result = Executor::new(Search(&problem), solver)
+        .configure(|s| s.max_iters(max_iterations))
+        .run()
+        .map_err(|e| anyhow::anyhow!("optimiser: {e}"))?;
+    bar.finish_and_clear();
+    let state = result.state();
+    let iterations = state.get_iter();
+    let termination = format!("{:?}", state.get_termination_status());
+
+    let history = problem
+        .history
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner());
+    let best = history
+        .iter()
+        .filter(|r| r.result.is_some())
+        .min_by(|a, b| a.cost.total_cmp(&b.cost))
+        .cloned()
+        .unwrap_or_else(|| start.clone());
+    Ok(Optimised {
+        params,
+        passive,
+        start,
+        best,
+        history,
+        iterations,
+        termination,
+    })
+}
+
 /// Runs `magdamp tune`.
 pub fn run(args: &TuneArgs) -> Result<()> {
     let files = outputs(&args.out);
@@ -544,72 +659,25 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     let seeds: Vec<u64> = (0..args.seeds)
         .map(|k| scenario.simulation.seed + k)
         .collect();
-    let passive = evaluate(&scenario, &ControllerSpec::Passive, &seeds, args.objective)
-        .context("passive runs")?;
-
-    let bar = indicatif::ProgressBar::new_spinner().with_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} tune: {pos} evaluations, {elapsed} — {msg}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
-    );
-    let problem = Problem {
-        base: &scenario,
-        params: &params,
-        names: params.iter().map(|p| p.name).collect(),
-        seeds: seeds.clone(),
-        objective: args.objective,
+    let opt = optimise(
+        &scenario,
+        params,
+        args.objective,
+        &seeds,
         limits,
-        reference: passive.objective.max(f64::MIN_POSITIVE),
-        history: Mutex::new(Vec::new()),
-        cache: Mutex::new(std::collections::HashMap::new()),
-        bar: bar.clone(),
-    };
-    let start_theta: Vec<f64> = params
-        .iter()
-        .map(|p| if p.log { p.start.ln() } else { p.start })
-        .collect();
-    let start = problem.record(problem.values(&start_theta));
-    problem
-        .cache
-        .lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .insert(
-            start.values.iter().map(|v| v.to_bits()).collect(),
-            start.cost,
-        );
-    if let Some(err) = &start.error {
-        bail!("the starting gains fail: {err}");
-    }
-    let mut simplex = vec![start_theta.clone()];
-    for (i, p) in params.iter().enumerate() {
-        let mut v = start_theta.clone();
-        v[i] += p.step;
-        simplex.push(v);
-    }
-    let solver = NelderMead::new(simplex)
-        .with_sd_tolerance(1e-9 * problem.reference)
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let result = Executor::new(Search(&problem), solver)
-        .configure(|s| s.max_iters(args.iterations))
-        .run()
-        .map_err(|e| anyhow::anyhow!("optimiser: {e}"))?;
-    bar.finish_and_clear();
-    let state = result.state();
-    let iterations = state.get_iter();
-    let termination = format!("{:?}", state.get_termination_status());
-
-    let history = problem
-        .history
-        .into_inner()
-        .unwrap_or_else(|e| e.into_inner());
-    let best = history
-        .iter()
-        .filter(|r| r.result.is_some())
-        .min_by(|a, b| a.cost.total_cmp(&b.cost))
-        .cloned()
-        .unwrap_or_else(|| start.clone());
-    let tuned_spec = apply(&scenario.controller, &problem.names, &best.values);
+        args.iterations,
+    )?;
+    let Optimised {
+        params,
+        passive,
+        start,
+        best,
+        history,
+        iterations,
+        termination,
+    } = opt;
+    let names: Vec<&'static str> = params.iter().map(|p| p.name).collect();
+    let tuned_spec = apply(&scenario.controller, &names, &best.values);
     let tuned = Scenario {
         controller: tuned_spec,
         ..scenario.clone()

@@ -146,3 +146,76 @@ fn tune_rejects_what_it_cannot_tune() {
         assert!(!out.join("tune.json").exists());
     }
 }
+
+#[test]
+fn controllers_writes_the_comparison_on_shared_seeds() {
+    let dir = TempDir::new().unwrap();
+    let out = dir.path().join("cmp");
+    magdamp()
+        .args([
+            "controllers",
+            "paper",
+            "--seeds",
+            "2",
+            "--iterations",
+            "6",
+            "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    for f in [
+        "comparison.csv",
+        "comparison.md",
+        "comparison.json",
+        "controllers.svg",
+        "controllers.png",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let report = json(&out.join("comparison.json"));
+    let entries = report["entries"].as_array().unwrap();
+    let kinds: Vec<&str> = entries
+        .iter()
+        .map(|e| e["kind"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        kinds,
+        [
+            "passive",
+            "pid",
+            "skyhook",
+            "groundhook",
+            "hybrid",
+            "lqr",
+            "hybrid"
+        ]
+    );
+    assert_eq!(entries[0]["reduction_percent"]["body_acc"], 0.0);
+    // The tuned hybrid starts from the hand-chosen hybrid, so it is no worse on its objective.
+    let acc = |i: usize| entries[i]["metrics"]["body_acc_rms_m_s2"].as_f64().unwrap();
+    assert!(
+        acc(6) <= acc(4),
+        "tuned {} > hand-chosen {}",
+        acc(6),
+        acc(4)
+    );
+    // The passive row equals an independent `magdamp run` of the passive scenario (seed 1 and 2).
+    let passive_text =
+        "preset = \"paper\"\n[simulation]\nseed = {seed}\n[controller]\nkind = \"passive\"\n";
+    let p: Vec<f64> = [1u64, 2]
+        .iter()
+        .map(|&s| run_body_acc(dir.path(), "passive", passive_text, s))
+        .collect();
+    let per_seed = &entries[0]["metrics"]["body_acc_rms_per_seed_m_s2"];
+    for (k, v) in p.iter().enumerate() {
+        assert!((per_seed[k].as_f64().unwrap() - v).abs() <= 1e-12 * v);
+    }
+    // CSV rows carry the same numbers.
+    let csv = fs::read_to_string(out.join("comparison.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 8);
+    let second: Vec<&str> = csv.lines().nth(2).unwrap().split(',').collect();
+    assert_eq!(second[1], "pid");
+    // (serde_json parses without exact float round trip: allow an ulp or two.)
+    assert!((second[2].parse::<f64>().unwrap() - acc(1)).abs() <= 1e-14 * acc(1));
+}
