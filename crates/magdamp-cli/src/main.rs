@@ -11,6 +11,7 @@ mod bench;
 mod controllers;
 mod linear;
 mod paper;
+mod sweep;
 mod table;
 mod tune;
 
@@ -81,6 +82,9 @@ enum Command {
     /// Passive, PID, skyhook, groundhook, hybrid, LQR and tuned gains on the same plant and road
     /// seeds: DIR/comparison.csv, .md, .json and DIR/controllers.{svg,png}.
     Controllers(controllers::ControllersArgs),
+    /// Run a parameter sweep (grid or sampled, over road seeds) in parallel: writes
+    /// DIR/runs.csv, DIR/runs.parquet and DIR/summary.json; `sweep merge` joins shards.
+    Sweep(sweep::SweepArgs),
     /// List the embedded presets.
     Presets,
     /// Print a preset as TOML that `run` accepts back.
@@ -119,6 +123,9 @@ fn exit_code(err: &anyhow::Error) -> u8 {
         if let Some(m) = cause.downcast_ref::<ModelError>() {
             return if diverged(m) { 1 } else { 2 };
         }
+        if let Some(s) = cause.downcast_ref::<magdamp_batch::SweepError>() {
+            return if s.is_bad_input() { 2 } else { 1 };
+        }
         if let Some(s) = cause.downcast_ref::<ScenarioError>() {
             return match s {
                 ScenarioError::Io { .. } => 1,
@@ -145,6 +152,7 @@ fn execute(command: Command) -> Result<()> {
         Command::Tune(args) => tune::run(&args),
         Command::Bench(args) => bench::execute(args),
         Command::Controllers(args) => controllers::run(&args),
+        Command::Sweep(args) => sweep::execute(args),
         Command::Presets => {
             for p in &PRESETS {
                 println!("{:<8} {}", p.name, p.description);

@@ -105,7 +105,13 @@ fn merge(base: &mut Table, top: &Table) {
 /// A scenario from TOML text. `preset = "…"` starts from that preset; `base_dir` resolves
 /// relative paths (the recorded road).
 pub fn from_toml_str(text: &str, origin: &str, base_dir: &Path) -> Result<Scenario> {
-    let top = parse_table(text, origin)?;
+    from_table(parse_table(text, origin)?, base_dir)
+}
+
+/// A scenario from an already parsed TOML table, exactly as [`from_toml_str`] reads the same text
+/// (`preset = "…"` applied, every key checked). A sweep changes keys in such a table and builds
+/// each variant through here, so a variant is read as its own scenario file would be.
+pub fn from_table(top: Table, base_dir: &Path) -> Result<Scenario> {
     let table = match top.get("preset") {
         None => top,
         Some(Value::String(name)) => {

@@ -1,0 +1,131 @@
+//! The columns of `runs.csv` / `runs.parquet`: `run`, `point`, one per axis, `seed`, `status`,
+//! one per whole-run metric of the summary, `error`.
+//!
+//! The metric columns are the numbers of `summary.json` other than the windows, flattened with
+//! dots: `body_disp_m.rms`, …, `tire_force_n.peak_to_valley` (the `whole` block, without its
+//! prefix), then `power_w.mean_electrical`, `power_w.mean_coil_loss`, the ISO 2631-1 comfort
+//! metrics `comfort.wk_rms_m_s2`, `comfort.vdv_m_s1_75` (empty where the summary has none: output
+//! rate below 100 Hz), then any block the summary gains later, so new metrics reach the sweep
+//! without a change here.
+
+use crate::spec::{si_value, ColumnKind, SweepSpec};
+use magdamp_core::metrics::MetricsAccumulator;
+use magdamp_core::Summary;
+use serde_json::Value as Json;
+
+/// Fixed columns before the axes.
+pub const LEAD: [&str; 2] = ["run", "point"];
+
+/// Summary keys that are not metrics of the run.
+const NOT_METRICS: [&str; 4] = ["scenario", "seed", "duration_s", "windows"];
+
+/// Rank of a key, so that the metrics keep the order of SCENARIO.md rather than the alphabet.
+fn rank(key: &str) -> (usize, &str) {
+    const ORDER: [&str; 15] = [
+        "whole",
+        "body_disp_m",
+        "body_acc_m_s2",
+        "deflection_m",
+        "tire_force_n",
+        "rms",
+        "peak",
+        "trough",
+        "peak_to_valley",
+        "power_w",
+        "mean_electrical",
+        "mean_coil_loss",
+        "comfort",
+        "wk_rms_m_s2",
+        "vdv_m_s1_75",
+    ];
+    (
+        ORDER.iter().position(|k| *k == key).unwrap_or(ORDER.len()),
+        key,
+    )
+}
+
+fn flatten(prefix: &str, value: &Json, out: &mut Vec<(String, Option<f64>)>) {
+    match value {
+        Json::Object(map) => {
+            let mut keys: Vec<&String> = map.keys().collect();
+            keys.sort_by_key(|k| rank(k));
+            for k in keys {
+                let name = if prefix.is_empty() || prefix == "whole" {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&name, &map[k], out);
+            }
+        }
+        Json::Number(n) => out.push((prefix.to_string(), n.as_f64())),
+        Json::Null => out.push((prefix.to_string(), None)),
+        _ => {}
+    }
+}
+
+/// The metrics of a summary as `(column, value)`, in column order.
+pub fn metrics(summary: &Summary) -> Vec<(String, Option<f64>)> {
+    let mut out = Vec::new();
+    if let Ok(Json::Object(map)) = serde_json::to_value(summary) {
+        let mut keys: Vec<&String> = map
+            .keys()
+            .filter(|k| !NOT_METRICS.contains(&k.as_str()))
+            .collect();
+        keys.sort_by_key(|k| rank(k));
+        for k in keys {
+            let prefix = if k == "whole" { "" } else { k.as_str() };
+            flatten(prefix, &map[k], &mut out);
+        }
+    }
+    out
+}
+
+/// The metric column names, from the shape of an empty summary.
+pub fn metric_names() -> &'static [String] {
+    static NAMES: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
+    NAMES.get_or_init(|| {
+        // At a 1 ms output step every optional block (ISO 2631 comfort) is present.
+        let empty = MetricsAccumulator::new(1.0, 1e-3, 1000, 1.0).summary("", 0);
+        metrics(&empty).into_iter().map(|(k, _)| k).collect()
+    })
+}
+
+/// The metric values of a summary in the order of [`metric_names`] (a metric the summary lacks
+/// is `None`).
+pub fn metric_values(summary: &Summary) -> Vec<Option<f64>> {
+    let found = metrics(summary);
+    let names = metric_names();
+    if found.len() == names.len() && found.iter().zip(names).all(|((k, _), n)| k == n) {
+        return found.into_iter().map(|(_, v)| v).collect();
+    }
+    names
+        .iter()
+        .map(|n| found.iter().find(|(k, _)| k == n).and_then(|(_, v)| *v))
+        .collect()
+}
+
+/// The whole header of `runs.csv`.
+pub fn header(spec: &SweepSpec) -> Vec<String> {
+    let mut h: Vec<String> = LEAD.iter().map(|s| s.to_string()).collect();
+    h.extend(spec.axes.iter().map(|a| a.key.clone()));
+    h.push("seed".into());
+    h.push("status".into());
+    h.extend(metric_names().iter().cloned());
+    h.push("error".into());
+    h
+}
+
+/// An axis value as it appears in a row: SI number, `true`/`false`, or the text.
+pub fn axis_cell(kind: ColumnKind, value: &toml::Value) -> String {
+    match (kind, value) {
+        (ColumnKind::Number, v) => si_value(v).map(|x| format!("{x:?}")).unwrap_or_default(),
+        (_, toml::Value::String(s)) => s.clone(),
+        (_, v) => v.to_string(),
+    }
+}
+
+/// One error message on one line (rows are lines: a torn last line can be cut off on resume).
+pub fn one_line(message: &str) -> String {
+    message.split_whitespace().collect::<Vec<_>>().join(" ")
+}

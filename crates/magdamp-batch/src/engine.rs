@@ -1,0 +1,197 @@
+//! Running the variants in parallel: a rayon pool whose workers take run positions in order from
+//! one counter, and a collector that hands the results on strictly in run order (a small reorder
+//! buffer holds the few that finish early). Output therefore does not depend on the thread count.
+
+use crate::columns::{axis_cell, metric_names, metric_values, one_line};
+use crate::error::{Result, SweepError};
+use crate::plan::{Plan, RunId, Shard};
+use magdamp_core::{simulate, Scenario};
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc;
+use toml::Value;
+
+/// The result of one run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunResult {
+    /// Which run.
+    pub id: RunId,
+    /// The seed it ran with.
+    pub seed: u64,
+    /// The metrics in column order, or why the run failed.
+    pub outcome: std::result::Result<Vec<Option<f64>>, String>,
+}
+
+impl RunResult {
+    /// The row of `runs.csv`.
+    pub fn record(&self, plan: &Plan) -> Vec<String> {
+        let mut r = vec![self.id.run.to_string(), self.id.point.to_string()];
+        for (a, v) in plan.spec.axes.iter().zip(plan.values(self.id.point)) {
+            r.push(axis_cell(a.column, v));
+        }
+        r.push(self.seed.to_string());
+        match &self.outcome {
+            Ok(values) => {
+                r.push("ok".into());
+                r.extend(values.iter().map(|v| match v {
+                    Some(x) => format!("{x:?}"),
+                    None => String::new(),
+                }));
+                r.push(String::new());
+            }
+            Err(message) => {
+                r.push("error".into());
+                r.extend(std::iter::repeat_n(String::new(), metric_names().len()));
+                r.push(one_line(message));
+            }
+        }
+        r
+    }
+}
+
+/// The seed written in a variant's table (or its preset's), for runs whose scenario does not
+/// parse: the default of SCENARIO.md otherwise.
+fn own_seed(plan: &Plan, point: u64) -> u64 {
+    let from = |t: &toml::Table| {
+        t.get("simulation")
+            .and_then(|s| s.get("seed"))
+            .and_then(Value::as_integer)
+            .map(|s| s as u64)
+    };
+    let Ok(top) = plan.variant_table(point) else {
+        return magdamp_core::SimulationSettings::default().seed;
+    };
+    from(&top)
+        .or_else(|| {
+            let name = top.get("preset")?.as_str()?;
+            let preset: toml::Table = magdamp_scenario::preset(name)?.toml.parse().ok()?;
+            from(&preset)
+        })
+        .unwrap_or(magdamp_core::SimulationSettings::default().seed)
+}
+
+/// A worker's last scenario, so that the seeds of one grid point parse it once.
+#[derive(Default)]
+pub struct ScenarioCache {
+    last: Option<(u64, std::result::Result<Scenario, String>)>,
+}
+
+/// Runs one variant, metrics only. A scenario the model rejects, a run that fails and even a
+/// panic become an error result.
+pub fn run_one(plan: &Plan, id: RunId, cache: &mut ScenarioCache) -> RunResult {
+    if cache.last.as_ref().map(|(p, _)| *p) != Some(id.point) {
+        let s = plan.scenario(id.point).map_err(|e| e.to_string());
+        cache.last = Some((id.point, s));
+    }
+    let scenario = match &cache.last {
+        Some((_, s)) => s,
+        None => unreachable!("the cache was just filled"),
+    };
+    let own = match scenario {
+        Ok(s) => s.simulation.seed,
+        Err(_) => own_seed(plan, id.point),
+    };
+    let seed = match plan.seed(own, id.seed_index) {
+        Ok(s) => s,
+        Err(e) => {
+            return RunResult {
+                id,
+                seed: own,
+                outcome: Err(e),
+            }
+        }
+    };
+    let outcome = match scenario {
+        Err(e) => Err(e.clone()),
+        Ok(s) => {
+            let mut s = s.clone();
+            s.simulation.seed = seed;
+            let run =
+                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| simulate(&s, &mut ())));
+            match run {
+                Ok(Ok(summary)) => Ok(metric_values(&summary)),
+                Ok(Err(e)) => Err(e.to_string()),
+                Err(panic) => Err(format!(
+                    "the run panicked: {}",
+                    panic
+                        .downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| panic.downcast_ref::<String>().cloned())
+                        .unwrap_or_default()
+                )),
+            }
+        }
+    };
+    RunResult { id, seed, outcome }
+}
+
+/// A thread pool of `threads` threads (0: `RAYON_NUM_THREADS`, else one per core).
+pub fn pool(threads: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| SweepError::Output {
+            path: ".".into(),
+            reason: format!("cannot start {threads} threads: {e}"),
+        })
+}
+
+/// Runs positions `start..shard.len(total)` of `shard` on `pool` and passes each result to
+/// `sink` in position order. Stops at the first error of `sink`.
+pub fn execute(
+    plan: &Plan,
+    shard: Shard,
+    start: u64,
+    pool: &rayon::ThreadPool,
+    mut sink: impl FnMut(u64, RunResult) -> Result<()>,
+) -> Result<()> {
+    let end = shard.len(plan.run_count());
+    if start >= end {
+        return Ok(());
+    }
+    let next = AtomicU64::new(start);
+    let stop = AtomicBool::new(false);
+    let workers = pool.current_num_threads().max(1);
+    let (tx, rx) = mpsc::sync_channel::<(u64, RunResult)>(4096);
+    pool.in_place_scope(|scope| {
+        for _ in 0..workers {
+            let tx = tx.clone();
+            let (next, stop) = (&next, &stop);
+            scope.spawn(move |_| {
+                let mut cache = ScenarioCache::default();
+                while !stop.load(Ordering::Relaxed) {
+                    let pos = next.fetch_add(1, Ordering::Relaxed);
+                    if pos >= end {
+                        break;
+                    }
+                    let result = run_one(plan, plan.run_id(shard.run(pos)), &mut cache);
+                    if tx.send((pos, result)).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(tx);
+        let mut pending = BTreeMap::new();
+        let mut expected = start;
+        let mut failure = None;
+        for (pos, result) in rx.iter() {
+            if failure.is_some() {
+                continue;
+            }
+            pending.insert(pos, result);
+            while let Some(r) = pending.remove(&expected) {
+                if let Err(e) = sink(expected, r) {
+                    stop.store(true, Ordering::Relaxed);
+                    failure = Some(e);
+                    break;
+                }
+                expected += 1;
+            }
+        }
+        match failure {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    })
+}

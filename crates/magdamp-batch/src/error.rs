@@ -1,0 +1,91 @@
+//! Errors of a sweep: a bad sweep file (named by file and key), an output directory that does
+//! not fit the sweep, or a file that cannot be read or written.
+
+use magdamp_scenario::ScenarioError;
+use std::path::PathBuf;
+use thiserror::Error;
+
+/// Why a sweep cannot be set up, resumed, merged or written.
+#[derive(Debug, Error)]
+pub enum SweepError {
+    /// The sweep file is not valid TOML.
+    #[error("{origin}: not valid TOML: {message}")]
+    Toml {
+        /// The sweep file.
+        origin: String,
+        /// The parser's message (with line and column).
+        message: String,
+    },
+    /// A key of the sweep file is wrong.
+    #[error("{origin}: {key}{line}: {reason}")]
+    BadKey {
+        /// The sweep file.
+        origin: String,
+        /// The key, dotted (`axes.magnet.turns`).
+        key: String,
+        /// ` (line N)` where known, else empty.
+        line: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A grid point whose scenario the scenario format rejects (an unknown key, a wrong unit…).
+    #[error("{origin}: grid point {point} ({values})")]
+    BadVariant {
+        /// The sweep file.
+        origin: String,
+        /// Index of the grid point.
+        point: u64,
+        /// Its axis values, `key = value, …`.
+        values: String,
+        /// What the scenario reader said (it names the scenario key).
+        #[source]
+        source: Box<ScenarioError>,
+    },
+    /// The base scenario cannot be read.
+    #[error("{origin}: base")]
+    Base {
+        /// The sweep file.
+        origin: String,
+        /// What went wrong.
+        #[source]
+        source: Box<ScenarioError>,
+    },
+    /// The output directory holds something that does not fit (another sweep, a damaged file).
+    #[error("{path}: {reason}")]
+    Output {
+        /// The file or directory.
+        path: PathBuf,
+        /// What is wrong and what to do.
+        reason: String,
+    },
+    /// A file could not be read or written.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the system said.
+        message: String,
+    },
+}
+
+impl SweepError {
+    /// Whether the error is bad input (the sweep file, the base scenario, an argument), as
+    /// opposed to a failure to read or write files.
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            SweepError::Io { .. } | SweepError::Output { .. } => false,
+            SweepError::Base { source, .. } => !matches!(**source, ScenarioError::Io { .. }),
+            _ => true,
+        }
+    }
+}
+
+pub(crate) fn io_error(path: &std::path::Path, e: impl std::fmt::Display) -> SweepError {
+    SweepError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Result with a [`SweepError`].
+pub type Result<T, E = SweepError> = std::result::Result<T, E>;
