@@ -55,12 +55,13 @@ enum SweepCommand {
 /// The progress bar on stderr (hidden when stderr is not a terminal).
 struct Bar {
     bar: ProgressBar,
+    errors: u64,
 }
 
 impl Bar {
     fn new() -> Bar {
         let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
-        Bar { bar }
+        Bar { bar, errors: 0 }
     }
 }
 
@@ -91,8 +92,8 @@ impl Progress for Bar {
 
     fn advance(&mut self, failed: bool) {
         if failed {
-            let errors = self.bar.message().parse::<u64>().unwrap_or(0) + 1;
-            self.bar.set_message(errors.to_string());
+            self.errors += 1;
+            self.bar.set_message(format!("{} error rows", self.errors));
         }
         self.bar.inc(1);
     }
