@@ -4,6 +4,7 @@
 //! before anything runs.
 
 use assert_cmd::Command;
+use predicates::prelude::PredicateBooleanExt;
 use serde_json::Value;
 use std::fs;
 use std::path::Path;
@@ -480,4 +481,26 @@ controller.kd = { from = 1, to = 1000, points = 4, scale = "log" }
             "log range value {v}"
         );
     }
+}
+
+#[test]
+fn the_example_sweep_file_reads_and_plans() {
+    let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/coil_sweep.toml");
+    magdamp()
+        .arg("sweep")
+        .arg(&example)
+        .arg("--check")
+        .assert()
+        .success()
+        .stdout(predicates::str::contains(
+            "60 grid points, 8 seeds each: 480 runs",
+        ))
+        .stdout(predicates::str::contains("--shard").not());
+    magdamp()
+        .arg("sweep")
+        .arg(&example)
+        .args(["--check", "--shard", "1/4"])
+        .assert()
+        .success()
+        .stdout(predicates::str::contains("shard 1/4: 120 runs"));
 }
