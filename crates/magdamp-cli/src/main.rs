@@ -9,6 +9,7 @@ use std::process::ExitCode;
 
 mod bench;
 mod controllers;
+mod fmu;
 mod linear;
 mod paper;
 mod sweep;
@@ -92,6 +93,8 @@ enum Command {
         /// The preset's name.
         preset: String,
     },
+    /// Pack an FMI 2.0 co-simulation FMU of the scenario's damper or whole quarter car.
+    Fmu(fmu::FmuArgs),
 }
 
 fn main() -> ExitCode {
@@ -153,6 +156,7 @@ fn execute(command: Command) -> Result<()> {
         Command::Bench(args) => bench::execute(args),
         Command::Controllers(args) => controllers::run(&args),
         Command::Sweep(args) => sweep::execute(args),
+        Command::Fmu(args) => fmu::build(&args),
         Command::Presets => {
             for p in &PRESETS {
                 println!("{:<8} {}", p.name, p.description);

@@ -214,6 +214,9 @@ pub struct Evaluation {
     pub stop_force: f64,
     /// Dynamic tyre force on the wheel, N.
     pub tire_force: f64,
+    /// Everything the suspension (spring, damper, magnet, stop) puts on the body,
+    /// `−k_s δ − F_d + F_act + F_stop`, N; the wheel feels the opposite.
+    pub suspension_force: f64,
     /// Coil voltage the driver applies, V.
     pub coil_voltage: f64,
     /// Coil current, A.
@@ -308,6 +311,7 @@ impl Plant {
             damper_force,
             stop_force,
             tire_force,
+            suspension_force: suspension,
             coil_voltage,
             coil_current,
             body_acc: suspension * self.inv_sprung,

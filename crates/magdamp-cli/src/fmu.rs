@@ -1,0 +1,177 @@
+//! `magdamp fmu`: packs an FMI 2.0 co-simulation FMU of a scenario's damper or quarter car.
+//!
+//! The FMU's binary is the `magdamp-fmu` cdylib (`libmagdamp_fmu.so`), which cargo builds next to
+//! the `magdamp` executable (`target/release/`); `--library` points elsewhere. The scenario's plant
+//! goes into `resources/model.json` (read by the binary) and becomes the parameters' start values
+//! in `modelDescription.xml`.
+
+use anyhow::{bail, Context, Result};
+use magdamp_fmu::{documentation, model_description, FmuConfig, Kind};
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Which component the FMU holds.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum KindArg {
+    /// The damper alone: body/wheel motion and the coil command in, forces out.
+    Damper,
+    /// The whole quarter car: road and coil command in, the timeseries.csv quantities out.
+    QuarterCar,
+}
+
+/// Arguments of `magdamp fmu`.
+#[derive(clap::Args)]
+pub struct FmuArgs {
+    /// A scenario file (TOML) or the name of an embedded preset: its plant becomes the FMU's
+    /// parameters (its road and controller are not used: they are the importer's inputs).
+    scenario: String,
+    /// What the FMU holds.
+    #[arg(long, value_enum)]
+    kind: KindArg,
+    /// The FMU file to write (conventionally NAME.fmu).
+    #[arg(long)]
+    out: PathBuf,
+    /// The magdamp-fmu shared library to pack; default: libmagdamp_fmu.so next to this executable.
+    #[arg(long)]
+    library: Option<PathBuf>,
+}
+
+/// The FMI platform folder of this build (`binaries/<platform>/`).
+fn platform() -> Result<&'static str> {
+    Ok(match (std::env::consts::OS, std::env::consts::ARCH) {
+        ("linux", "x86_64") => "linux64",
+        ("linux", "x86") => "linux32",
+        ("macos", _) => "darwin64",
+        ("windows", "x86_64") => "win64",
+        ("windows", "x86") => "win32",
+        (os, arch) => bail!("FMI 2.0 names no binaries folder for {os} on {arch}"),
+    })
+}
+
+fn library_file_name() -> String {
+    format!(
+        "{}magdamp_fmu{}",
+        std::env::consts::DLL_PREFIX,
+        std::env::consts::DLL_SUFFIX
+    )
+}
+
+/// The FMU library: `--library`, else the newer of `libmagdamp_fmu.so` next to the running
+/// executable (where `cargo build --workspace` puts it) and in its `deps/` folder (where cargo
+/// leaves it when it builds it only as a dependency of `magdamp`).
+fn find_library(given: Option<&Path>) -> Result<PathBuf> {
+    if let Some(path) = given {
+        if !path.is_file() {
+            bail!("--library {}: no such file", path.display());
+        }
+        return Ok(path.to_path_buf());
+    }
+    let exe = std::env::current_exe().context("cannot find the magdamp executable's folder")?;
+    let dir = exe.parent().unwrap_or(Path::new("."));
+    let candidates = [
+        dir.join(library_file_name()),
+        dir.join("deps").join(library_file_name()),
+    ];
+    let newest = candidates
+        .iter()
+        .filter_map(|p| Some((fs::metadata(p).ok()?.modified().ok()?, p)))
+        .max_by_key(|(modified, _)| *modified);
+    match newest {
+        Some((_, path)) => Ok(path.clone()),
+        None => bail!(
+            "the FMU binary {} is missing (looked next to {} and in its deps/ folder); build it \
+             with `cargo build --release -p magdamp-fmu`, or give its path with --library",
+            library_file_name(),
+            exe.display()
+        ),
+    }
+}
+
+/// Builds the FMU.
+pub fn build(args: &FmuArgs) -> Result<()> {
+    // A stale FMU must not survive a failed build and look like this one's.
+    match fs::remove_file(&args.out) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            return Err(e).with_context(|| format!("cannot remove {}", args.out.display()))
+        }
+        _ => {}
+    }
+    let scenario = magdamp_scenario::load(&args.scenario)?;
+    scenario
+        .quarter_car
+        .validate()
+        .with_context(|| format!("scenario \"{}\"", scenario.name))?;
+    if !(scenario.simulation.step > 0.0) {
+        bail!(
+            "simulation.step = {}: must be positive",
+            scenario.simulation.step
+        );
+    }
+    let kind = match args.kind {
+        KindArg::Damper => Kind::Damper,
+        KindArg::QuarterCar => Kind::QuarterCar,
+    };
+    let library = find_library(args.library.as_deref())?;
+    let binary =
+        fs::read(&library).with_context(|| format!("cannot read {}", library.display()))?;
+    let config = FmuConfig::from_scenario(kind, &scenario);
+    let xml = model_description(&config).map_err(anyhow::Error::msg)?;
+    let html = documentation(&config).map_err(anyhow::Error::msg)?;
+    let json = config.to_json();
+    let binary_path = format!(
+        "binaries/{}/{}{}",
+        platform()?,
+        kind.model_identifier(),
+        std::env::consts::DLL_SUFFIX
+    );
+
+    let partial = args.out.with_extension("fmu.partial");
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    let written = (|| -> Result<()> {
+        let file = fs::File::create(&partial)?;
+        let mut zip = zip::ZipWriter::new(std::io::BufWriter::new(file));
+        let options = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .unix_permissions(0o644);
+        let entries: [(&str, &[u8]); 4] = [
+            ("modelDescription.xml", xml.as_bytes()),
+            (&binary_path, &binary),
+            ("resources/model.json", json.as_bytes()),
+            ("documentation/index.html", html.as_bytes()),
+        ];
+        for (name, bytes) in entries {
+            let options = if name.starts_with("binaries/") {
+                options.unix_permissions(0o755)
+            } else {
+                options
+            };
+            zip.start_file(name, options)?;
+            zip.write_all(bytes)?;
+        }
+        let mut out = zip.finish()?;
+        out.flush()?;
+        out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        fs::rename(&partial, &args.out)?;
+        Ok(())
+    })();
+    if let Err(e) = written {
+        let _ = fs::remove_file(&partial);
+        return Err(e).with_context(|| format!("cannot write {}", args.out.display()));
+    }
+    let layout = config.layout();
+    println!(
+        "{}: {} FMU (FMI 2.0 co-simulation, {} mode) of scenario \"{}\": {} parameters, {} inputs, {} outputs; binary from {}",
+        args.out.display(),
+        kind.name(),
+        format!("{:?}", config.driver_mode).to_lowercase(),
+        scenario.name,
+        layout.parameters.len() + usize::from(layout.has_liftoff),
+        layout.inputs.len(),
+        layout.outputs.len(),
+        library.display()
+    );
+    Ok(())
+}

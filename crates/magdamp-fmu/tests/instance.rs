@@ -1,0 +1,166 @@
+//! The FMU instance driven directly (the C API on top is tested through FMPy in tests/fmu/).
+
+use magdamp_core::{simulate, ControllerSpec, RoadSpec, TimeSeries};
+use magdamp_fmu::ffi::resource_folder;
+use magdamp_fmu::{FmuConfig, Instance, Kind, Phase};
+
+fn paper(kind: Kind) -> FmuConfig {
+    FmuConfig::from_scenario(kind, &magdamp_scenario::load("paper").unwrap())
+}
+
+fn started(config: FmuConfig) -> Instance {
+    let mut fmu = Instance::new(config).unwrap();
+    fmu.setup_experiment(0.0, None).unwrap();
+    fmu.enter_initialization().unwrap();
+    fmu.exit_initialization().unwrap();
+    fmu
+}
+
+fn vr(fmu: &Instance, name: &str) -> u32 {
+    fmu.layout().real_vr(name).unwrap()
+}
+
+#[test]
+fn model_json_round_trips_and_a_changed_one_is_refused() {
+    let config = paper(Kind::QuarterCar);
+    let back = FmuConfig::from_json(&config.to_json()).unwrap();
+    assert_eq!(back, config);
+    let tampered = config.to_json().replace(
+        "\"spring.stiffness\": 9000.0",
+        "\"spring.stiffness\": 9001.0",
+    );
+    assert_ne!(tampered, config.to_json());
+    let err = FmuConfig::from_json(&tampered).unwrap_err();
+    assert!(err.contains("GUID"), "{err}");
+}
+
+#[test]
+fn resource_locations_of_importers() {
+    for (uri, path) in [
+        ("file:///tmp/a%20b/resources", "/tmp/a b/resources"),
+        ("file://localhost/tmp/x/resources", "/tmp/x/resources"),
+        ("file:/tmp/x/resources", "/tmp/x/resources"),
+        ("/tmp/plain", "/tmp/plain"),
+    ] {
+        assert_eq!(resource_folder(uri).to_str().unwrap(), path, "{uri}");
+    }
+}
+
+/// The quarter-car FMU with the road held and the passive command reproduces `simulate` on a
+/// step road (the road value is set once; its slope is 0), bit for bit.
+#[test]
+fn quarter_car_reproduces_simulate_on_a_step_road() {
+    let mut scenario = magdamp_scenario::load("paper").unwrap();
+    scenario.simulation.duration = 0.5;
+    scenario.controller = ControllerSpec::Passive;
+    scenario.road = RoadSpec::Step(magdamp_core::road::Step {
+        height: 0.01,
+        start: 0.0,
+    });
+    let mut rows = TimeSeries::default();
+    simulate(&scenario, &mut rows).unwrap();
+    let mut fmu = started(FmuConfig::from_scenario(Kind::QuarterCar, &scenario));
+    fmu.set_real(vr(&fmu, "road_m"), 0.01).unwrap();
+    let body = vr(&fmu, "body_disp_m");
+    let h = scenario.simulation.output_step;
+    for (k, row) in rows.rows.iter().enumerate().skip(1) {
+        fmu.do_step((k - 1) as f64 * h, h).unwrap();
+        assert_eq!(
+            fmu.get_real(body).unwrap().to_bits(),
+            row.body_disp_m.to_bits(),
+            "row {k}"
+        );
+    }
+}
+
+#[test]
+fn one_long_step_equals_several_short_ones() {
+    let mut one = started(paper(Kind::QuarterCar));
+    let mut three = started(paper(Kind::QuarterCar));
+    let h = one.parameters().step;
+    for fmu in [&mut one, &mut three] {
+        let (road, rate, cmd) = (
+            vr(fmu, "road_m"),
+            vr(fmu, "road_rate_m_s"),
+            vr(fmu, "current_command_a"),
+        );
+        fmu.set_real(road, 0.002).unwrap();
+        fmu.set_real(rate, 0.05).unwrap();
+        fmu.set_real(cmd, 0.2).unwrap();
+    }
+    one.do_step(0.0, 3.0 * h).unwrap();
+    for k in 0..3 {
+        let road = vr(&three, "road_m");
+        three.set_real(road, 0.002 + 0.05 * k as f64 * h).unwrap();
+        three.do_step(k as f64 * h, h).unwrap();
+    }
+    for name in ["body_disp_m", "wheel_vel_m_s", "tire_force_n"] {
+        let (a, b) = (
+            one.get_real(vr(&one, name)).unwrap(),
+            three.get_real(vr(&three, name)).unwrap(),
+        );
+        assert!(
+            (a - b).abs() <= 1e-15 * a.abs().max(1e-12),
+            "{name}: {a} vs {b}"
+        );
+    }
+    // A step that is no multiple of h is split into shorter equal steps, and still lands on time.
+    one.do_step(3.0 * h, 2.5 * h).unwrap();
+    assert!((one.time() - 5.5 * h).abs() < 1e-15);
+}
+
+#[test]
+fn state_machine_refuses_what_fmi_forbids() {
+    let mut fmu = Instance::new(paper(Kind::Damper)).unwrap();
+    let spring = vr(&fmu, "spring.stiffness");
+    assert!(fmu.do_step(0.0, 1e-3).unwrap_err().contains("not allowed"));
+    fmu.set_real(spring, -1.0).unwrap();
+    fmu.setup_experiment(0.0, Some(1.0)).unwrap();
+    fmu.enter_initialization().unwrap();
+    let err = fmu.exit_initialization().unwrap_err();
+    assert!(err.contains("spring.stiffness"), "{err}");
+    fmu.set_real(spring, 9000.0).unwrap();
+    fmu.exit_initialization().unwrap();
+    assert_eq!(fmu.phase(), Phase::StepComplete);
+    let err = fmu.set_real(spring, 1.0).unwrap_err();
+    assert!(
+        err.contains("spring.stiffness") && err.contains("fixed"),
+        "{err}"
+    );
+    assert!(fmu
+        .do_step(0.5, 1e-3)
+        .unwrap_err()
+        .contains("not the FMU's time"));
+    assert!(fmu.do_step(0.0, 2.0).unwrap_err().contains("stop time"));
+    let out = vr(&fmu, "body_force_n");
+    assert!(fmu.set_real(out, 1.0).unwrap_err().contains("output"));
+    assert!(fmu.set_real(9999, 1.0).is_err());
+    fmu.reset();
+    assert_eq!(fmu.phase(), Phase::Instantiated);
+    assert_eq!(
+        fmu.get_real(spring).unwrap(),
+        9000.0,
+        "reset restores the start value"
+    );
+}
+
+#[test]
+fn force_mode_has_a_force_input_and_no_magnet() {
+    let mut scenario = magdamp_scenario::load("paper").unwrap();
+    scenario.quarter_car.driver.mode = magdamp_core::DriveMode::Force;
+    scenario.quarter_car.driver.max_force = 200.0;
+    let config = FmuConfig::from_scenario(Kind::Damper, &scenario);
+    assert!(config
+        .reals
+        .keys()
+        .all(|k| !k.starts_with("magnet.core") && k != "magnet.coercivity"));
+    let mut fmu = started(config);
+    fmu.set_real(vr(&fmu, "force_command_n"), 500.0).unwrap();
+    assert_eq!(
+        fmu.get_real(vr(&fmu, "actuator_force_n")).unwrap(),
+        200.0,
+        "clamped to F_max"
+    );
+    assert_eq!(fmu.get_real(vr(&fmu, "magnet_force_n")).unwrap(), 0.0);
+    assert_eq!(fmu.get_real(vr(&fmu, "body_force_n")).unwrap(), 200.0);
+}
