@@ -425,6 +425,9 @@ pub fn run(args: &ControllersArgs) -> Result<()> {
     Ok(())
 }
 
+/// A value with its low and high bar.
+type Bar = (f64, f64, f64);
+
 fn figure(name: &str, entries: &[Entry]) -> Figure {
     let color = |i: usize| {
         if i == 0 {
@@ -433,7 +436,7 @@ fn figure(name: &str, entries: &[Entry]) -> Figure {
             PALETTE[(i - 1) % PALETTE.len()]
         }
     };
-    let panel = |title: &str, get: &dyn Fn(&Reductions) -> Option<(f64, f64, f64)>| {
+    let panel = |title: &str, get: &dyn Fn(&Reductions) -> Option<Bar>| {
         let series = entries
             .iter()
             .enumerate()

@@ -532,7 +532,7 @@ pub(crate) fn optimise(
         params: &params,
         names: params.iter().map(|p| p.name).collect(),
         seeds: seeds.clone(),
-        objective: objective,
+        objective,
         limits,
         reference: passive.objective.max(f64::MIN_POSITIVE),
         history: Mutex::new(Vec::new()),
@@ -630,7 +630,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         }
     }
     for p in &params {
-        if p.log && !(p.start > 0.0) {
+        if p.log && (p.start.is_nan() || p.start <= 0.0) {
             bail!(ScenarioError::BadValue {
                 key: format!("controller.{}", p.name),
                 reason: format!(

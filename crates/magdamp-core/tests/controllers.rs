@@ -231,3 +231,36 @@ fn lqr_loop_in_simulation_matches_closed_loop_transfer_function() {
     assert!(design.closed_loop.iter().all(|l| l.re < 0.0));
     assert!(design.residual < 1e-10, "residual {}", design.residual);
 }
+
+/// The scheduled controller, run in the loop: the recorded coil current is the level the recorded
+/// body displacement selects (largest |x_s| over the last 0.5 s of 1 ms ticks against 1 mm),
+/// worked out here from the recorded rows alone.
+#[test]
+fn scheduled_levels_follow_the_recorded_amplitude() {
+    use magdamp_core::control::ScheduledConfig;
+    let mut scenario = common::sine_scenario(common::paper_car(), 2e-3, 0.7, 6.0);
+    scenario.controller = ControllerSpec::Scheduled(ScheduledConfig {
+        measure: PidMeasure::BodyDisplacement,
+        window: 0.5,
+        thresholds: vec![1e-3],
+        levels: vec![-0.1, 0.2],
+    });
+    let mut series = TimeSeries::default();
+    simulate(&scenario, &mut series).unwrap();
+    let rows = &series.rows;
+    let mut switched = 0;
+    // Rows and control ticks coincide (1 ms); the last row repeats the held command.
+    for k in 0..rows.len() - 1 {
+        let from = k.saturating_sub(499);
+        let amplitude = rows[from..=k]
+            .iter()
+            .map(|r| r.body_disp_m.abs())
+            .fold(0.0, f64::max);
+        let expected = if amplitude >= 1e-3 { 0.2 } else { -0.1 };
+        assert_eq!(rows[k].coil_current_a, expected, "t = {}", rows[k].t_s);
+        if k > 0 && rows[k].coil_current_a != rows[k - 1].coil_current_a {
+            switched += 1;
+        }
+    }
+    assert!(switched >= 1, "the amplitude never crossed the threshold");
+}

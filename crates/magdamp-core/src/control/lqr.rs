@@ -257,7 +257,8 @@ pub fn care(
         };
         let next = (&next + next.transpose()) * 0.5;
         let res = care_residual(a, b, q, r, n, &next).norm();
-        if !(res < best) {
+        // Stop when a step no longer improves (a NaN residual included).
+        if res.is_nan() || res >= best {
             break;
         }
         best = res;
@@ -267,7 +268,8 @@ pub fn care(
     let acl = a - b * &k;
     let stable = acl.complex_eigenvalues().iter().all(|l| l.re < 0.0);
     let scale = q.norm() + (a.transpose() * &p).norm();
-    if !stable || !(best <= 1e-8 * scale.max(f64::MIN_POSITIVE)) {
+    let accurate = best.is_finite() && best <= 1e-8 * scale.max(f64::MIN_POSITIVE);
+    if !stable || !accurate {
         return Err(riccati_error(format!(
             "no stabilising solution (closed loop stable: {stable}, residual {best:.3e})"
         )));
