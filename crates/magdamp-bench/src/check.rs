@@ -21,8 +21,8 @@ pub struct CheckReport {
 pub fn check(config: &BenchConfig) -> Result<CheckReport> {
     let (mut sensor, mut driver) = backends(config)?;
     let mut lines = driver.check()?;
-    lines.push(("sensor".into(), sensor.describe()));
     sensor.start(config.sample_period)?;
+    lines.push(("sensor".into(), sensor.describe()));
     let period = Duration::from_secs_f64(config.sample_period);
     let count = (1.0 / config.sample_period).round() as u64;
     let timeout = Duration::from_secs_f64(config.safety.sample_timeout);

@@ -26,18 +26,19 @@ fn startup_commands_and_shutdown(rtu: bool) {
     assert!(s.completed, "{:?}", s.fallbacks);
     assert!(s.link.zero_confirmed);
     let w = peer.writes();
-    // Start-up: coil off, voltage mode (0), watchdog 0.5 s = 5, in that order, before any command.
+    // Start-up: coil off, constant-current mode (1, the bench preset's), watchdog 0.5 s = 5, in
+    // that order, before any command.
     assert_eq!(
         &w[..3]
             .iter()
             .map(|w| (w.register, w.value))
             .collect::<Vec<_>>(),
-        &[(REG_SET_VALUE, 0), (REG_MODE, 0), (REG_WATCHDOG, 5)]
+        &[(REG_SET_VALUE, 0), (REG_MODE, 1), (REG_WATCHDOG, 5)]
     );
     // Shutdown: the last write is zero to the set value.
     let last = w.last().unwrap();
     assert_eq!((last.register, last.value), (REG_SET_VALUE, 0));
-    // Commands arrive in 0x0040 scaled to ±1000 of 24 V: every command the driver
+    // Commands arrive in 0x0040 scaled to ±1000 of the 0.5 A full scale: every command the driver
     // acknowledged is one of the words the peer received.
     let words: std::collections::BTreeSet<u16> = w[3..]
         .iter()
@@ -64,8 +65,8 @@ fn startup_commands_and_shutdown(rtu: bool) {
             set_value(c) as i16
         );
     }
-    // The PID on a ±1 mm, 2 Hz body motion asks for up to about ±5 V (kp 5000 V/m): well
-    // inside ±1000, both signs.
+    // The PID on a ±1 mm, 2 Hz body motion asks for up to about ±0.07 A (kp 69.4 A/m, plus
+    // the derivative): ±140 counts or so, both signs, well inside ±1000.
     let signed: Vec<i16> = words.iter().map(|w| *w as i16).collect();
     assert!(signed.iter().any(|v| *v > 100) && signed.iter().any(|v| *v < -100));
     assert!(signed.iter().all(|v| v.abs() <= 400), "{signed:?}");

@@ -41,7 +41,7 @@ fn virtual_rig_as_fast_as_possible_matches_magdamp_run_within_the_quantisation()
     let (header, rows) = read_csv(&dir.path().join("timeseries.csv"));
     assert_eq!(rows.len(), sim.rows.len());
     let body = column(&rows, &header, "body_disp_m");
-    let volts = column(&rows, &header, "coil_voltage_v");
+    let current = column(&rows, &header, "coil_current_a");
     let q = scenario.sensors.quantization;
     assert!(q > 0.0);
     let worst = body
@@ -50,14 +50,18 @@ fn virtual_rig_as_fast_as_possible_matches_magdamp_run_within_the_quantisation()
         .map(|(b, r)| (b - r.body_disp_m).abs())
         .fold(0.0, f64::max);
     assert!(worst <= q, "body displacement differs by {worst} m > {q} m");
-    // The commands are the controller's on (nearly) the same readings.
-    let dv = volts
+    // The coil follows the controller's commands on (nearly) the same readings: one quantum of
+    // reading is kp·q of command.
+    let kp = match &scenario.controller {
+        magdamp_core::ControllerSpec::Pid(p) => p.kp,
+        _ => panic!("the bench preset runs a PID"),
+    };
+    let di = current
         .iter()
         .zip(&sim.rows)
-        .map(|(v, r)| (v - r.coil_voltage_v).abs())
+        .map(|(v, r)| (v - r.coil_current_a).abs())
         .fold(0.0, f64::max);
-    let gain = 5000.0; // the preset's kp, V/m: one quantum of reading is kp·q volts
-    assert!(dv <= gain * q, "coil voltage differs by {dv} V");
+    assert!(di <= kp.abs() * q, "coil current differs by {di} A");
     // The rig's metrics are the simulation's.
     let rig = report.summary.rig.as_ref().unwrap();
     let rel = (rig.whole.body_disp_m.rms - sim_summary.whole.body_disp_m.rms).abs()

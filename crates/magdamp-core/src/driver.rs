@@ -46,6 +46,11 @@ pub struct Driver {
     pub max_current: f64,
     /// Largest force magnitude in force mode `F_max`, N.
     pub max_force: f64,
+    /// Current mode only: time constant `τ` of the driver's current regulation, s. With it the
+    /// coil current follows the command as a first-order lag, `τ di/dt = clamp(i_cmd) − i`
+    /// (a constant-current driver such as the bench's AQMD3610NS settles a step in about
+    /// 0.1 s ≈ 4 τ). `None` (the default): the current follows the command at once.
+    pub time_constant: Option<f64>,
 }
 
 impl Driver {
@@ -58,6 +63,15 @@ impl Driver {
             DriveMode::Voltage => positive("coil.inductance", coil.inductance)?,
             DriveMode::Force => positive("driver.max_force", self.max_force)?,
             DriveMode::Current => {}
+        }
+        if let Some(tau) = self.time_constant {
+            if self.mode != DriveMode::Current {
+                return Err(crate::ModelError::Unsupported {
+                    key: "driver.time_constant",
+                    reason: "the current-regulation lag applies in current mode only".into(),
+                });
+            }
+            positive("driver.time_constant", tau)?;
         }
         Ok(())
     }

@@ -122,6 +122,7 @@ impl QuarterCar {
             max_voltage: self.driver.max_voltage,
             max_current: self.driver.max_current,
             current_limit: self.driver.current_limit(&self.coil),
+            inv_current_lag: self.driver.time_constant.map_or(0.0, |tau| 1.0 / tau),
             max_force: self.driver.max_force,
         }
     }
@@ -138,7 +139,8 @@ pub struct State {
     pub body_vel: f64,
     /// Wheel velocity `ẋ_u`, m/s.
     pub wheel_vel: f64,
-    /// Coil current `i`, A: a state in voltage mode only (0 in the other modes).
+    /// Coil current `i`, A: a state in voltage mode and in current mode with a driver lag
+    /// (`driver.time_constant`); 0 otherwise.
     pub current: f64,
 }
 
@@ -250,6 +252,8 @@ pub struct Plant {
     max_voltage: f64,
     max_current: f64,
     current_limit: f64,
+    /// `1/τ` of the current-mode lag, 1/s; 0 for none.
+    inv_current_lag: f64,
     max_force: f64,
 }
 
@@ -270,8 +274,14 @@ impl Plant {
 
         let (coil_voltage, coil_current, current_rate) = match mode {
             DriveMode::Current => {
-                let i = command.clamp(-self.current_limit, self.current_limit);
-                (self.resistance * i, i, 0.0)
+                let target = command.clamp(-self.current_limit, self.current_limit);
+                if self.inv_current_lag > 0.0 {
+                    // The driver's current loop as a first-order lag: `i` is a state.
+                    let i = y[4];
+                    (self.resistance * i, i, (target - i) * self.inv_current_lag)
+                } else {
+                    (self.resistance * target, target, 0.0)
+                }
             }
             DriveMode::Voltage => {
                 let i = y[4];

@@ -200,6 +200,7 @@ fn template(kind: Kind, mode: DriveMode, magnet: MagnetModel) -> QuarterCar {
             max_voltage: 0.0,
             max_current: 0.0,
             max_force: 0.0,
+            time_constant: None,
         },
     }
 }

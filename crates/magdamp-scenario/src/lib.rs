@@ -50,7 +50,7 @@ pub const PRESETS: [Preset; 2] = [
     },
     Preset {
         name: "bench",
-        description: "the paper's test rig (Table 5): shaker, 2 kHz laser, voltage-mode driver",
+        description: "the paper's test rig (Table 5): shaker, 2 kHz laser, constant-current driver with its 25 ms lag",
         toml: include_str!("presets/bench.toml"),
     },
 ];

@@ -223,6 +223,7 @@ fn driver(s: &Section) -> Result<Driver> {
             }
             None => 0.0,
         },
+        time_constant: s.quantity("time_constant", D::TIME)?,
     };
     s.finish("")?;
     Ok(d)

@@ -39,6 +39,7 @@ pub struct VirtualRig {
 pub struct VirtualDriver {
     coil: Arc<Coil>,
     round_trip: Duration,
+    sink: bool,
 }
 
 impl VirtualRig {
@@ -71,6 +72,7 @@ impl VirtualRig {
         let driver = VirtualDriver {
             coil,
             round_trip: Duration::from_secs_f64(round_trip.max(0.0)),
+            sink: false,
         };
         Ok((rig, driver))
     }
@@ -181,13 +183,18 @@ impl VirtualDriver {
         VirtualDriver {
             coil: Arc::new(coil),
             round_trip: Duration::from_secs_f64(round_trip.max(0.0)),
+            sink: true,
         }
     }
 }
 
 impl CoilDriver for VirtualDriver {
     fn describe(&self) -> String {
-        "virtual rig's coil".into()
+        if self.sink {
+            "none (dry run: commands go nowhere)".into()
+        } else {
+            "virtual rig's coil".into()
+        }
     }
 
     fn start(&mut self) -> Result<()> {

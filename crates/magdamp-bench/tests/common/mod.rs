@@ -145,9 +145,14 @@ pub fn aqmd_config(
     };
     let scenario = dir.join("scenario.toml");
     // The AQMD takes tens to hundreds of commands a second: control at 100 Hz.
-    std::fs::write(&scenario, "preset = \"bench\"\n[controller]\nkind = \"pid\"\nperiod = \"10 ms\"\nkp = 5000.0\nkd = 100.0\nderivative_filter = \"5 ms\"\n").unwrap();
+    // The preset's driver: constant-current mode (register 0x0080 = 1), commands in A.
+    std::fs::write(
+        &scenario,
+        "preset = \"bench\"\n[controller]\nkind = \"pid\"\nperiod = \"10 ms\"\n",
+    )
+    .unwrap();
     let text = format!(
-        "name = \"peer test\"\nscenario = \"scenario.toml\"\nduration = \"{duration} s\"\n[sensor]\nkind = \"replay\"\npath = \"{}\"\n[driver]\nkind = \"aqmd\"\n{link}timeout = \"200 ms\"\nwatchdog = \"0.5 s\"\n[safety]\nsample_timeout = \"0.5 s\"\n{safety}",
+        "name = \"peer test\"\nscenario = \"scenario.toml\"\nduration = \"{duration} s\"\n[sensor]\nkind = \"replay\"\npath = \"{}\"\n[driver]\nkind = \"aqmd\"\n{link}timeout = \"200 ms\"\nwatchdog = \"0.5 s\"\nfull_scale = \"0.5 A\"\n[safety]\nsample_timeout = \"0.5 s\"\n{safety}",
         record.display()
     );
     let path = dir.join("bench.toml");
@@ -168,7 +173,7 @@ pub fn column(header: &[String], rows: &[Vec<String>], name: &str) -> Vec<f64> {
         .collect()
 }
 
-/// The AQMD set value magdamp should write for `command` with a 24 V full scale.
+/// The AQMD set value magdamp should write for `command` (A) with the tests' 0.5 A full scale.
 pub fn set_value(command: f64) -> u16 {
-    ((1000.0 * command / 24.0).round().clamp(-1000.0, 1000.0) as i16) as u16
+    ((1000.0 * command / 0.5).round().clamp(-1000.0, 1000.0) as i16) as u16
 }

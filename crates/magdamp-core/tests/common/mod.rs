@@ -40,6 +40,7 @@ pub fn paper_car() -> QuarterCar {
             max_voltage: 24.0,
             max_current: 10.0,
             max_force: 0.0,
+            time_constant: None,
         },
     }
 }

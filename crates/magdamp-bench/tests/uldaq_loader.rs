@@ -1,0 +1,105 @@
+//! The uldaq sensor through its real run-time loader path, against a test-only shared library
+//! (crate `magdamp-uldaq-mock`) exporting the libuldaq functions magdamp uses and serving
+//! `2.5 + sin(2π · 5 Hz · t)` V at the scan's clock.
+
+use magdamp_bench::config::from_toml_str;
+use magdamp_bench::log::{read_log, FLAG_NO_SAMPLE};
+use std::path::{Path, PathBuf};
+
+/// Cargo builds the mock (a dev-dependency with a cdylib target) next to this test binary.
+fn mock_library() -> PathBuf {
+    let deps = std::env::current_exe()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .to_path_buf();
+    let lib = deps.join("libmagdamp_uldaq_mock.so");
+    assert!(lib.is_file(), "{} not built", lib.display());
+    lib
+}
+
+fn config(library: &Path, duration: f64, extra: &str) -> magdamp_bench::BenchConfig {
+    let text = format!(
+        "scenario = \"bench\"\nduration = \"{duration} s\"\n[sensor]\nkind = \"uldaq\"\nlibrary = \"{}\"\nchannel = 0\nrange = \"bip5v\"\n[driver]\nkind = \"virtual\"\n{extra}",
+        library.display()
+    );
+    from_toml_str(&text, "test", Path::new(".")).unwrap()
+}
+
+fn signal(t: f64) -> f64 {
+    2.5 + (2.0 * std::f64::consts::PI * 5.0 * t).sin()
+}
+
+// One test: the mock is one device with one scan, shared by everything in this process.
+#[test]
+fn uldaq_through_the_run_time_loader_check_run_and_a_stalled_board() {
+    let lib = mock_library();
+
+    // A library that is not there: a clear error, nothing panics.
+    let missing = config(Path::new("/nonexistent/libuldaq.so.1"), 1.0, "");
+    let err = magdamp_bench::check::check(&missing)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("cannot load MCC's libuldaq") && err.contains("/nonexistent"),
+        "{err}"
+    );
+
+    // check: one second of samples from the board's clock, the readings reported.
+    let report = magdamp_bench::check::check(&config(&lib, 1.0, "")).unwrap();
+    assert_eq!(report.samples, 2000);
+    let text: String = report
+        .lines
+        .iter()
+        .map(|(a, b)| format!("{a}: {b}\n"))
+        .collect();
+    assert!(text.contains("USB-1608G (magdamp mock)"), "{text}");
+    assert!(
+        text.contains("min 1.50") && text.contains("max 3.50"),
+        "{text}"
+    );
+
+    // run: paced by the board; every sample is the board's, in order.
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(&lib, 1.0, "[safety]\nsample_timeout = \"0.5 s\"\n");
+    let out = dir.path().join("run");
+    let r = magdamp_bench::run(&cfg, &out, &mut |_, _| {}).unwrap();
+    assert!(r.summary.completed, "{:?}", r.summary.fallbacks);
+    let (h, rows) = read_log(&out.join("log.csv")).unwrap();
+    assert_eq!(rows.len(), 2001);
+    let vi = h.iter().position(|c| c == "volts").unwrap();
+    for (n, row) in rows.iter().enumerate() {
+        let v: f64 = row[vi].parse().unwrap();
+        assert!(
+            (v - signal(n as f64 / 2000.0)).abs() < 1e-12,
+            "sample {n}: {v}"
+        );
+    }
+    // The laser's displacement of that signal: 1 V amplitude at 2 mm/V.
+    let m = &r.summary.measured.body_disp_m;
+    assert!(
+        (m.peak - 2e-3).abs() < 1e-5 && (m.trough + 2e-3).abs() < 1e-5,
+        "{m:?}"
+    );
+
+    // A board that stops delivering: the sample watchdog fires at the first missing sample.
+    std::env::set_var("MAGDAMP_ULDAQ_MOCK_STALL_AFTER", "1000");
+    let cfg = config(&lib, 2.0, "[safety]\nsample_timeout = \"50 ms\"\n");
+    let out = dir.path().join("stall");
+    let r = magdamp_bench::run(&cfg, &out, &mut |_, _| {}).unwrap();
+    std::env::remove_var("MAGDAMP_ULDAQ_MOCK_STALL_AFTER");
+    assert!(r.faulted());
+    let f = &r.summary.fallbacks[0];
+    assert_eq!(f.sample, 1000);
+    assert!(
+        f.cause.contains("no fresh sample within 50.0 ms"),
+        "{}",
+        f.cause
+    );
+    let (h, rows) = read_log(&out.join("log.csv")).unwrap();
+    assert_eq!(rows.len(), 1001);
+    let fi = h.iter().position(|c| c == "flags").unwrap();
+    let last: u32 = rows[1000][fi].parse().unwrap();
+    assert!(last & FLAG_NO_SAMPLE != 0);
+    assert!(r.summary.link.zero_confirmed);
+}
