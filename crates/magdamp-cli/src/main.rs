@@ -15,6 +15,7 @@ mod paper;
 mod sweep;
 mod table;
 mod tune;
+mod validate;
 
 /// Design, simulate and compare magnetoelectric hybrid hydraulic dampers.
 #[derive(Parser)]
@@ -80,6 +81,9 @@ enum Command {
     Tune(tune::TuneArgs),
     /// Run the shaker rig (real or virtual) closed-loop at the sensor rate, or check its links.
     Bench(bench::BenchArgs),
+    /// Compare a measured response with the simulation driven by the measured excitation (the
+    /// paper's §6.1): writes DIR/validation.json, overlay.csv, peaks.csv, overlay.svg/png.
+    Validate(validate::ValidateArgs),
     /// Passive, PID, skyhook, groundhook, hybrid, LQR and tuned gains on the same plant and road
     /// seeds: DIR/comparison.csv, .md, .json and DIR/controllers.{svg,png}.
     Controllers(controllers::ControllersArgs),
@@ -154,6 +158,7 @@ fn execute(command: Command) -> Result<()> {
         Command::Linear(args) => linear::run(&args),
         Command::Tune(args) => tune::run(&args),
         Command::Bench(args) => bench::execute(args),
+        Command::Validate(args) => validate::run(args),
         Command::Controllers(args) => controllers::run(&args),
         Command::Sweep(args) => sweep::execute(args),
         Command::Fmu(args) => fmu::build(&args),
