@@ -1,0 +1,361 @@
+//! # magdamp-py
+//!
+//! The `magdamp._magdamp` extension module behind the `magdamp` Python package (PyO3 + numpy,
+//! built by maturin; the pure-Python layer is `python/magdamp/__init__.py`). It parses scenarios
+//! with `magdamp-scenario` and runs them with `magdamp-core`, exactly as the CLI does, with the
+//! GIL released while Rust runs. Errors become `magdamp.ScenarioError` (bad input: the CLI's exit
+//! status 2) or `magdamp.SimulationError` (a run that failed: exit status 1), carrying the CLI's
+//! message.
+#![warn(missing_docs)]
+
+use magdamp_batch::{ColumnKind, Plan, ScenarioCache, SweepError};
+use magdamp_core::{simulate, ModelError, Row, Scenario, TimeSeries};
+use magdamp_scenario::ScenarioError as LoadError;
+use numpy::PyArray1;
+use pyo3::create_exception;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use rayon::prelude::*;
+use std::path::Path;
+
+create_exception!(
+    _magdamp,
+    ScenarioError,
+    pyo3::exceptions::PyValueError,
+    "A scenario magdamp rejects (the CLI's exit status 2); the message names the key."
+);
+create_exception!(
+    _magdamp,
+    SimulationError,
+    pyo3::exceptions::PyRuntimeError,
+    "A valid scenario whose run failed (the CLI's exit status 1): it diverged, or a file could not be read or written."
+);
+
+/// The Python exception for an error, classified as the CLI's exit status, with the CLI's
+/// message (`{:#}`: the chain of causes joined by ": ").
+pub fn to_py(err: anyhow::Error) -> PyErr {
+    let message = format!("{err:#}");
+    let diverged = |m: &ModelError| matches!(m, ModelError::NonFinite { .. });
+    let failed_run = err.chain().find_map(|cause| {
+        if let Some(m) = cause.downcast_ref::<ModelError>() {
+            return Some(diverged(m));
+        }
+        if let Some(s) = cause.downcast_ref::<SweepError>() {
+            return Some(!s.is_bad_input());
+        }
+        cause.downcast_ref::<LoadError>().map(|s| match s {
+            LoadError::Io { .. } => true,
+            LoadError::Model(m) => diverged(m),
+            _ => false,
+        })
+    });
+    match failed_run {
+        Some(false) => ScenarioError::new_err(message),
+        _ => SimulationError::new_err(message),
+    }
+}
+
+/// A Python value (from a scenario dict) as TOML; `key` is its dotted path for error messages.
+fn to_toml(value: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
+    use toml::Value;
+    if value.is_instance_of::<PyBool>() {
+        return Ok(Value::Boolean(value.extract()?));
+    }
+    if value.is_instance_of::<PyInt>() {
+        return Ok(Value::Integer(value.extract()?));
+    }
+    if value.is_instance_of::<PyFloat>() {
+        return Ok(Value::Float(value.extract()?));
+    }
+    if value.is_instance_of::<PyString>() {
+        return Ok(Value::String(value.extract()?));
+    }
+    if let Ok(d) = value.cast::<PyDict>() {
+        let mut table = toml::Table::new();
+        for (k, v) in d.iter() {
+            let k: String = k.extract().map_err(|_| {
+                ScenarioError::new_err(format!("{key}: a scenario dict's keys must be strings"))
+            })?;
+            let path = if key.is_empty() {
+                k.clone()
+            } else {
+                format!("{key}.{k}")
+            };
+            table.insert(k, to_toml(&v, &path)?);
+        }
+        return Ok(Value::Table(table));
+    }
+    if value.is_instance_of::<PyList>() || value.is_instance_of::<PyTuple>() {
+        let items = value
+            .try_iter()?
+            .map(|item| to_toml(&item?, key))
+            .collect::<PyResult<Vec<_>>>()?;
+        return Ok(Value::Array(items));
+    }
+    // numpy scalars and other numbers: an exact integer stays one.
+    if let Ok(i) = value.extract::<i64>() {
+        return Ok(Value::Integer(i));
+    }
+    if let Ok(x) = value.extract::<f64>() {
+        return Ok(Value::Float(x));
+    }
+    Err(ScenarioError::new_err(format!(
+        "{key}: a scenario value must be a string, number, boolean, list or dict, not {}",
+        value.get_type().name()?
+    )))
+}
+
+fn loaded(result: magdamp_scenario::Result<Scenario>) -> PyResult<Scenario> {
+    result.map_err(|e| to_py(anyhow::Error::from(e)))
+}
+
+/// A scenario from what Python passes: a dict (the TOML's tables as dicts), a path-like, or a
+/// string that is a path or preset name — or, if it holds a newline or `=`, TOML text. Relative
+/// paths inside a dict or text (a recorded road) are relative to `base_dir`, default the working
+/// directory.
+fn scenario_from(value: &Bound<'_, PyAny>, base_dir: Option<&str>) -> PyResult<Scenario> {
+    let base = Path::new(base_dir.unwrap_or("."));
+    if value.is_instance_of::<PyDict>() {
+        let table = to_toml(value, "")?;
+        let text = toml::to_string(&table)
+            .map_err(|e| ScenarioError::new_err(format!("the scenario dict: {e}")))?;
+        return loaded(magdamp_scenario::from_toml_str(&text, "<dict>", base));
+    }
+    if value.is_instance_of::<PyString>() {
+        let s: String = value.extract()?;
+        if s.contains('\n') || s.contains('=') {
+            return loaded(magdamp_scenario::from_toml_str(&s, "<string>", base));
+        }
+        return loaded(magdamp_scenario::load(&s));
+    }
+    if value.hasattr("__fspath__")? {
+        let path: String = value.call_method0("__fspath__")?.extract()?;
+        return loaded(magdamp_scenario::load(&path));
+    }
+    Err(pyo3::exceptions::PyTypeError::new_err(format!(
+        "a scenario is a path, a preset name, TOML text or a dict, not {}",
+        value.get_type().name()?
+    )))
+}
+
+/// The columns of `timeseries.csv`, each a numpy array.
+fn columns<'py>(py: Python<'py>, rows: &[Row]) -> PyResult<Bound<'py, PyDict>> {
+    let dict = PyDict::new(py);
+    for (j, name) in Row::COLUMNS.iter().enumerate() {
+        let column: Vec<f64> = rows.iter().map(|r| r.values()[j]).collect();
+        dict.set_item(*name, PyArray1::from_vec(py, column))?;
+    }
+    Ok(dict)
+}
+
+/// Runs a scenario: returns `(columns, summary_json)`, `columns` a dict of numpy arrays named as
+/// the `timeseries.csv` columns (None with `record=False`), `summary_json` the text of
+/// `summary.json`.
+#[pyfunction]
+#[pyo3(signature = (scenario, record = true, base_dir = None))]
+fn run<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    record: bool,
+    base_dir: Option<&str>,
+) -> PyResult<(Option<Bound<'py, PyDict>>, String)> {
+    let scenario = scenario_from(scenario, base_dir)?;
+    let result = py.detach(|| {
+        if record {
+            let mut rows = TimeSeries::default();
+            simulate(&scenario, &mut rows).map(|s| (s, Some(rows)))
+        } else {
+            simulate(&scenario, &mut ()).map(|s| (s, None))
+        }
+    });
+    let (summary, rows) = result.map_err(|e| {
+        to_py(anyhow::Error::from(e).context(format!("scenario \"{}\"", scenario.name)))
+    })?;
+    let json = serde_json::to_string(&summary)
+        .map_err(|e| SimulationError::new_err(format!("summary: {e}")))?;
+    let cols = rows.map(|r| columns(py, &r.rows)).transpose()?;
+    Ok((cols, json))
+}
+
+/// Checks a scenario without running it; returns its name.
+#[pyfunction]
+#[pyo3(signature = (scenario, base_dir = None))]
+fn check(scenario: &Bound<'_, PyAny>, base_dir: Option<&str>) -> PyResult<String> {
+    let scenario = scenario_from(scenario, base_dir)?;
+    scenario.validate().map_err(|e| {
+        to_py(anyhow::Error::from(e).context(format!("scenario \"{}\"", scenario.name)))
+    })?;
+    Ok(scenario.name)
+}
+
+/// The embedded presets as `(name, description)` pairs.
+#[pyfunction]
+fn presets() -> Vec<(&'static str, &'static str)> {
+    magdamp_scenario::PRESETS
+        .iter()
+        .map(|p| (p.name, p.description))
+        .collect()
+}
+
+/// A preset's TOML text (what `magdamp show` prints).
+#[pyfunction]
+fn show(name: &str) -> PyResult<&'static str> {
+    magdamp_scenario::preset(name)
+        .map(|p| p.toml)
+        .ok_or_else(|| {
+            to_py(anyhow::Error::from(LoadError::NotFound {
+                name: name.to_string(),
+                available: magdamp_scenario::PRESETS
+                    .iter()
+                    .map(|p| p.name)
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            }))
+        })
+}
+
+/// Text (TOML) or a path, from a `str`, a path-like or a dict; for sweep files.
+enum Source {
+    Text(String, &'static str),
+    Path(String),
+}
+
+fn source(value: &Bound<'_, PyAny>) -> PyResult<Source> {
+    if value.is_instance_of::<PyDict>() {
+        let text = toml::to_string(&to_toml(value, "")?)
+            .map_err(|e| ScenarioError::new_err(format!("the sweep dict: {e}")))?;
+        return Ok(Source::Text(text, "<dict>"));
+    }
+    if value.is_instance_of::<PyString>() {
+        let s: String = value.extract()?;
+        return Ok(if s.contains('\n') || s.contains('=') {
+            Source::Text(s, "<string>")
+        } else {
+            Source::Path(s)
+        });
+    }
+    if value.hasattr("__fspath__")? {
+        return Ok(Source::Path(value.call_method0("__fspath__")?.extract()?));
+    }
+    Err(pyo3::exceptions::PyTypeError::new_err(format!(
+        "a sweep is a path, TOML text or a dict, not {}",
+        value.get_type().name()?
+    )))
+}
+
+fn sweep_err(e: SweepError) -> PyErr {
+    to_py(anyhow::Error::from(e))
+}
+
+/// A sweep of `magdamp sweep` (a sweep file's path, its TOML text or a dict), read and checked
+/// as the CLI does before it runs anything. Its runs can be run in any groups, in any process:
+/// each row is the `runs.csv` row `magdamp sweep` writes for that run.
+#[pyclass(frozen, module = "magdamp._magdamp")]
+struct Sweep {
+    plan: Plan,
+}
+
+#[pymethods]
+impl Sweep {
+    #[new]
+    #[pyo3(signature = (spec, base_dir = None))]
+    fn new(spec: &Bound<'_, PyAny>, base_dir: Option<&str>) -> PyResult<Sweep> {
+        let spec = match source(spec)? {
+            Source::Path(p) => magdamp_batch::load_spec(Path::new(&p)),
+            Source::Text(text, origin) => {
+                magdamp_batch::parse_spec(&text, origin, Path::new(base_dir.unwrap_or(".")))
+            }
+        }
+        .map_err(sweep_err)?;
+        let plan = Plan::new(spec).map_err(sweep_err)?;
+        plan.validate().map_err(sweep_err)?;
+        Ok(Sweep { plan })
+    }
+
+    /// The sweep's name.
+    #[getter]
+    fn name(&self) -> String {
+        self.plan.spec.name.clone()
+    }
+
+    /// Number of runs (grid points × seeds).
+    #[getter]
+    fn run_count(&self) -> u64 {
+        self.plan.run_count()
+    }
+
+    /// Number of grid points.
+    #[getter]
+    fn point_count(&self) -> u64 {
+        self.plan.point_count()
+    }
+
+    /// The header of `runs.csv`.
+    #[getter]
+    fn header(&self) -> Vec<String> {
+        magdamp_batch::columns::header(&self.plan.spec)
+    }
+
+    /// Each column's type: "int", "float" or "str" (for typed columns).
+    #[getter]
+    fn kinds(&self) -> Vec<&'static str> {
+        let mut k = vec!["int", "int"];
+        k.extend(self.plan.spec.axes.iter().map(|a| match a.column {
+            ColumnKind::Number => "float",
+            ColumnKind::Boolean | ColumnKind::Text => "str",
+        }));
+        k.extend(["int", "str"]);
+        k.extend(
+            magdamp_batch::columns::metric_names()
+                .iter()
+                .map(|_| "float"),
+        );
+        k.push("str");
+        k
+    }
+
+    /// Runs the runs numbered `runs` (default: all), on `threads` threads (0: one per core), with
+    /// the GIL released; returns their `runs.csv` rows (lists of strings) in the order asked.
+    #[pyo3(signature = (runs = None, threads = 0))]
+    fn run(
+        &self,
+        py: Python<'_>,
+        runs: Option<Vec<u64>>,
+        threads: usize,
+    ) -> PyResult<Vec<Vec<String>>> {
+        let total = self.plan.run_count();
+        let runs = runs.unwrap_or_else(|| (0..total).collect());
+        if let Some(bad) = runs.iter().find(|&&r| r >= total) {
+            return Err(pyo3::exceptions::PyIndexError::new_err(format!(
+                "run {bad}: the sweep has runs 0..{total}"
+            )));
+        }
+        let plan = &self.plan;
+        py.detach(|| {
+            let pool = magdamp_batch::pool(threads)?;
+            Ok(pool.install(|| {
+                runs.par_iter()
+                    .map_init(ScenarioCache::default, |cache, &r| {
+                        magdamp_batch::run_one(plan, plan.run_id(r), cache).record(plan)
+                    })
+                    .collect()
+            }))
+        })
+        .map_err(sweep_err)
+    }
+}
+
+/// The extension module.
+#[pymodule]
+fn _magdamp(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
+    m.add("SimulationError", m.py().get_type::<SimulationError>())?;
+    m.add("COLUMNS", Row::COLUMNS.to_vec())?;
+    m.add_class::<Sweep>()?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(check, m)?)?;
+    m.add_function(wrap_pyfunction!(presets, m)?)?;
+    m.add_function(wrap_pyfunction!(show, m)?)?;
+    Ok(())
+}
