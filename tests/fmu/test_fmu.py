@@ -77,7 +77,7 @@ def qc_fmu(work: Path) -> Path:
 @pytest.fixture(scope="module")
 def damper_fmu(work: Path) -> Path:
     out = work / "damper.fmu"
-    magdamp("fmu", "bench", "--kind", "damper", "--out", str(out))
+    magdamp("fmu", str(SCENARIO), "--kind", "damper", "--out", str(out))  # voltage mode: the coil is a state
     return out
 
 
