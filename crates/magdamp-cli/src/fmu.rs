@@ -102,6 +102,17 @@ pub fn build(args: &FmuArgs) -> Result<()> {
         .quarter_car
         .validate()
         .with_context(|| format!("scenario \"{}\"", scenario.name))?;
+    // The FMU's current-mode driver has no state for the current: a lagged driver would be
+    // stepped without its lag, so such a scenario is refused rather than exported wrong.
+    if scenario.quarter_car.driver.time_constant.is_some() {
+        return Err(magdamp_core::ModelError::Unsupported {
+            key: "driver.time_constant",
+            reason: "the FMU does not model the driver's current lag yet; remove the key (an \
+                     ideal current driver) or use driver.mode = \"voltage\""
+                .into(),
+        })
+        .with_context(|| format!("scenario \"{}\"", scenario.name));
+    }
     if !(scenario.simulation.step > 0.0) {
         bail!(
             "simulation.step = {}: must be positive",

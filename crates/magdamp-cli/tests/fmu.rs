@@ -82,13 +82,28 @@ fn bad_scenario_names_the_key_and_leaves_no_fmu() {
 }
 
 #[test]
+fn a_lagged_driver_is_refused_not_exported_without_its_lag() {
+    // The bench preset's driver has a 25 ms current lag, which the FMU does not model.
+    let dir = TempDir::new().unwrap();
+    let out = dir.path().join("bench.fmu");
+    let assert = magdamp()
+        .args(["fmu", "bench", "--kind", "quarter-car", "--out"])
+        .arg(&out)
+        .assert()
+        .code(2);
+    let stderr = String::from_utf8_lossy(&assert.get_output().stderr).to_string();
+    assert!(stderr.contains("driver.time_constant"), "{stderr}");
+    assert!(!out.exists());
+}
+
+#[test]
 fn missing_library_is_a_clear_error() {
     let dir = TempDir::new().unwrap();
     let out = dir.path().join("x.fmu");
     let assert = magdamp()
         .args([
             "fmu",
-            "bench",
+            "paper",
             "--kind",
             "damper",
             "--library",
