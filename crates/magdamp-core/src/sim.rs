@@ -168,6 +168,32 @@ pub struct Row {
 }
 
 impl Row {
+    /// The row of `plant` in `state` at time `t`, road `road` and held `command`; `wanted` is the
+    /// force the controller asked for (0 if none). Every loop that records rows builds them here.
+    pub fn at(plant: &Plant, t: f64, road: f64, state: &State, command: f64, wanted: f64) -> Row {
+        let e = plant.evaluate(state, road, command);
+        Row {
+            t_s: t,
+            road_m: road,
+            body_disp_m: state.body_disp,
+            wheel_disp_m: state.wheel_disp,
+            body_vel_m_s: state.body_vel,
+            wheel_vel_m_s: state.wheel_vel,
+            body_acc_m_s2: e.body_acc,
+            wheel_acc_m_s2: e.wheel_acc,
+            deflection_m: state.body_disp - state.wheel_disp,
+            gap_m: e.gap,
+            coil_voltage_v: e.coil_voltage,
+            coil_current_a: e.coil_current,
+            magnet_force_n: e.magnet_force,
+            actuator_force_n: e.actuator_force + 0.0, // no "-0" in the CSV
+            damper_force_n: e.damper_force,
+            tire_force_n: e.tire_force,
+            force_wanted_n: wanted + 0.0,
+            coil_force_n: plant.coil_force(&e) + 0.0,
+        }
+    }
+
     /// The CSV header names, in column order.
     pub const COLUMNS: [&'static str; 18] = [
         "t_s",
@@ -309,30 +335,14 @@ impl Simulation {
 
     /// The row at the current time with the command now held.
     fn row(&self) -> Row {
-        let e = self
-            .plant
-            .evaluate(&self.state, self.road_now, self.command);
-        let s = &self.state;
-        Row {
-            t_s: self.time(),
-            road_m: self.road_now,
-            body_disp_m: s.body_disp,
-            wheel_disp_m: s.wheel_disp,
-            body_vel_m_s: s.body_vel,
-            wheel_vel_m_s: s.wheel_vel,
-            body_acc_m_s2: e.body_acc,
-            wheel_acc_m_s2: e.wheel_acc,
-            deflection_m: s.body_disp - s.wheel_disp,
-            gap_m: e.gap,
-            coil_voltage_v: e.coil_voltage,
-            coil_current_a: e.coil_current,
-            magnet_force_n: e.magnet_force,
-            actuator_force_n: e.actuator_force + 0.0, // no "-0" in the CSV
-            damper_force_n: e.damper_force,
-            tire_force_n: e.tire_force,
-            force_wanted_n: self.wanted + 0.0,
-            coil_force_n: self.plant.coil_force(&e) + 0.0,
-        }
+        Row::at(
+            &self.plant,
+            self.time(),
+            self.road_now,
+            &self.state,
+            self.command,
+            self.wanted,
+        )
     }
 
     /// What the sensors see now.

@@ -146,31 +146,15 @@ impl Sensor for VirtualRig {
     }
 
     fn truth(&self) -> Option<Row> {
-        let e = self
-            .plant
-            .evaluate(&self.state, self.road_now, self.command());
-        let s = &self.state;
-        Some(Row {
-            t_s: self.time(),
-            road_m: self.road_now,
-            body_disp_m: s.body_disp,
-            wheel_disp_m: s.wheel_disp,
-            body_vel_m_s: s.body_vel,
-            wheel_vel_m_s: s.wheel_vel,
-            body_acc_m_s2: e.body_acc,
-            wheel_acc_m_s2: e.wheel_acc,
-            deflection_m: s.body_disp - s.wheel_disp,
-            gap_m: e.gap,
-            coil_voltage_v: e.coil_voltage,
-            coil_current_a: e.coil_current,
-            magnet_force_n: e.magnet_force,
-            actuator_force_n: e.actuator_force + 0.0,
-            damper_force_n: e.damper_force,
-            tire_force_n: e.tire_force,
-            // The loop fills in what the controller asked for.
-            force_wanted_n: 0.0,
-            coil_force_n: self.plant.coil_force(&e) + 0.0,
-        })
+        // The loop fills in what the controller asked for.
+        Some(Row::at(
+            &self.plant,
+            self.time(),
+            self.road_now,
+            &self.state,
+            self.command(),
+            0.0,
+        ))
     }
 }
 
