@@ -17,6 +17,7 @@
 //! ```
 
 use crate::error::{Result, SweepError};
+use magdamp_scenario::reader::type_name;
 use magdamp_units::{parse_quantity, parse_unit};
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
@@ -205,18 +206,6 @@ fn scenario_path(path: &[String]) -> Vec<String> {
     path.iter()
         .flat_map(|p| p.split('.').map(str::to_string))
         .collect()
-}
-
-fn type_name(v: &Value) -> &'static str {
-    match v {
-        Value::String(_) => "a string",
-        Value::Integer(_) => "an integer",
-        Value::Float(_) => "a number",
-        Value::Boolean(_) => "a boolean",
-        Value::Datetime(_) => "a date",
-        Value::Array(_) => "an array",
-        Value::Table(_) => "a table",
-    }
 }
 
 /// Rounds to 12 significant digits, so that range steps of 0.1 give 0.3 and not

@@ -16,7 +16,8 @@ pub struct Section<'a> {
 
 static EMPTY: std::sync::OnceLock<Table> = std::sync::OnceLock::new();
 
-fn type_name(v: &Value) -> &'static str {
+/// How an error message names the TOML type of `v` ("a string", "a table", …).
+pub fn type_name(v: &Value) -> &'static str {
     match v {
         Value::String(_) => "a string",
         Value::Integer(_) => "an integer",
