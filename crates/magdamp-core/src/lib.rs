@@ -26,6 +26,7 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod closed_loop;
 pub mod control;
 pub mod damper;
 pub mod driver;
