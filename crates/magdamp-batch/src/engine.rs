@@ -127,8 +127,26 @@ pub fn run_one(plan: &Plan, id: RunId, cache: &mut ScenarioCache) -> RunResult {
     RunResult { id, seed, outcome }
 }
 
+/// Most worker threads per core a sweep starts.
+pub const THREADS_PER_CORE: usize = 8;
+
+/// Most worker threads a sweep starts: [`THREADS_PER_CORE`] per core.
+pub fn max_threads() -> usize {
+    THREADS_PER_CORE * std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 /// A thread pool of `threads` threads (0: `RAYON_NUM_THREADS`, else one per core).
 pub fn pool(threads: usize) -> Result<rayon::ThreadPool> {
+    let most = max_threads();
+    if threads > most {
+        return Err(SweepError::Output {
+            path: ".".into(),
+            reason: format!(
+                "{threads} threads asked for, more than {most} ({THREADS_PER_CORE} per core on this machine's {} cores): a run is pure computation, more threads than cores only wait",
+                most / THREADS_PER_CORE
+            ),
+        });
+    }
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

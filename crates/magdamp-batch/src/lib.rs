@@ -38,7 +38,7 @@ mod spec;
 mod store;
 pub mod summary;
 
-pub use engine::{execute, pool, run_one, RunResult, ScenarioCache};
+pub use engine::{execute, max_threads, pool, run_one, RunResult, ScenarioCache, THREADS_PER_CORE};
 pub use error::{fault_of, Result, SweepError};
 pub use manifest::{Manifest, ManifestAxis, ManifestShard};
 pub use plan::{Plan, RunId, Shard};

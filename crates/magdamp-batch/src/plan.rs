@@ -91,8 +91,13 @@ pub struct RunId {
     pub seed_index: u64,
 }
 
+/// Most grid points a sweep runs (after `samples`): each point's scenario is read and checked
+/// before the first run, about 10 µs each.
+pub const MAX_POINTS: u64 = 10_000_000;
+
 impl Plan {
-    /// The plan of a sweep file. Fails if the grid is too large or `samples` exceeds it.
+    /// The plan of a sweep file. Fails if more than [`MAX_POINTS`] points would run, or
+    /// `samples` exceeds the grid.
     pub fn new(spec: SweepSpec) -> Result<Plan> {
         let mut grid_size: u64 = 1;
         for a in &spec.axes {
@@ -135,6 +140,17 @@ impl Plan {
             grid_size,
             sampled,
         };
+        if plan.point_count() > MAX_POINTS {
+            return Err(SweepError::BadKey {
+                origin: plan.spec.origin.clone(),
+                key: if plan.sampled.is_some() { "samples" } else { "axes" }.into(),
+                line: String::new(),
+                reason: format!(
+                    "{} grid points to run, more than the {MAX_POINTS} a sweep takes (every point's scenario is read before the first run): draw `samples = N` of the grid, or split it into several sweep files",
+                    plan.point_count()
+                ),
+            });
+        }
         plan.point_count()
             .checked_mul(plan.spec.seeds.len())
             .ok_or_else(|| SweepError::BadKey {

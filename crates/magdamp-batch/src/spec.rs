@@ -457,9 +457,10 @@ pub fn parse(text: &str, origin: &str, dir: &Path) -> Result<SweepSpec> {
                 return Err(r.bad(&p("seeds"), "an empty list"));
             }
             let mut seeds = Vec::with_capacity(list.len());
+            let mut seen = std::collections::HashSet::with_capacity(list.len());
             for v in list {
                 let s = whole(&r, &p("seeds"), v, 0)?;
-                if seeds.contains(&s) {
+                if !seen.insert(s) {
                     return Err(r.bad(&p("seeds"), format!("seed {s} appears twice")));
                 }
                 seeds.push(s);
@@ -548,10 +549,11 @@ pub fn parse(text: &str, origin: &str, dir: &Path) -> Result<SweepSpec> {
                     }
                     None => return Err(r.bad(&path, "cannot read this key")),
                 };
-                for (i, v) in values.iter().enumerate() {
-                    if values[..i].contains(v) {
-                        return Err(r.bad(&path, format!("the value {v} appears twice")));
-                    }
+                // Equal values print alike (an integer and a float never do, as they never
+                // compare equal): one pass with a set, not a quadratic search.
+                let mut seen = std::collections::HashSet::with_capacity(values.len());
+                if let Some(v) = values.iter().find(|v| !seen.insert(v.to_string())) {
+                    return Err(r.bad(&path, format!("the value {v} appears twice")));
                 }
                 if key == "simulation.seed" {
                     return Err(r.bad(

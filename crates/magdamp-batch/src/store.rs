@@ -68,6 +68,43 @@ impl SweepFiles {
     }
 }
 
+/// An exclusive lock on `DIR/sweep.lock`, held while a sweep writes into `DIR` (flock(2): the
+/// system releases it when the process ends, also on `kill -9`).
+struct DirLock {
+    _file: File,
+}
+
+/// The lock file of a sweep directory.
+pub const LOCK_FILE: &str = "sweep.lock";
+
+impl DirLock {
+    /// Takes the lock or fails at once if another sweep holds it.
+    fn take(dir: &Path) -> Result<DirLock> {
+        use std::os::fd::AsRawFd;
+        let path = dir.join(LOCK_FILE);
+        let file = OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&path)
+            .map_err(|e| io_error(&path, e))?;
+        // SAFETY: flock on a descriptor this function owns.
+        if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 {
+            let e = std::io::Error::last_os_error();
+            if e.raw_os_error() == Some(libc::EWOULDBLOCK) {
+                return Err(SweepError::Output {
+                    path: dir.to_path_buf(),
+                    reason: format!(
+                        "another sweep is writing into it ({LOCK_FILE} is locked): wait for it to end, or use another --out"
+                    ),
+                });
+            }
+            return Err(io_error(&path, e));
+        }
+        Ok(DirLock { _file: file })
+    }
+}
+
 /// Writes `bytes` to `path` through a temporary file renamed into place.
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = path.with_extension("partial");
@@ -230,6 +267,8 @@ pub fn run_sweep(
     progress.phase("checking");
     pool.install(|| plan.validate())?;
 
+    fs::create_dir_all(dir).map_err(|e| io_error(dir, e))?;
+    let _lock = DirLock::take(dir)?;
     if options.resume {
         if !files.manifest.is_file() {
             return Err(SweepError::Output {

@@ -19,8 +19,8 @@ pub struct ControllersArgs {
     /// Output directory.
     #[arg(long)]
     pub out: PathBuf,
-    /// Number of road seeds: simulation.seed, seed+1, ….
-    #[arg(long, default_value_t = 5)]
+    /// Number of road seeds: simulation.seed, seed+1, … (1 to 10 000).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=crate::MAX_SEEDS))]
     pub seeds: u64,
     /// The objective the tuned row is tuned for.
     #[arg(long, value_enum, default_value_t = Objective::BodyAcc)]

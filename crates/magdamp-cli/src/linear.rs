@@ -28,8 +28,8 @@ pub struct LinearArgs {
     /// Highest frequency of the grid, Hz.
     #[arg(long, default_value_t = 100.0)]
     pub f_max: f64,
-    /// Points of the log-spaced grid.
-    #[arg(long, default_value_t = 300)]
+    /// Points of the log-spaced grid (2 to 100 000).
+    #[arg(long, default_value_t = 300, value_parser = points_in_range)]
     pub points: usize,
     /// An extra frequency to include exactly, Hz (repeatable).
     #[arg(long = "at")]
@@ -189,6 +189,23 @@ pub fn lqr_weights(scenario: &Scenario) -> (LqrConfig, &'static str) {
     }
 }
 
+/// Most points of the frequency grid (`--points`).
+const MAX_POINTS: usize = 100_000;
+
+/// `--points`: a whole number from 2 to [`MAX_POINTS`].
+fn points_in_range(text: &str) -> std::result::Result<usize, String> {
+    let n: usize = text
+        .parse()
+        .map_err(|_| format!("\"{text}\" is not a whole number"))?;
+    if (2..=MAX_POINTS).contains(&n) {
+        Ok(n)
+    } else {
+        Err(format!(
+            "{n} is out of range: the grid takes 2 to {MAX_POINTS} points"
+        ))
+    }
+}
+
 fn grid(args: &LinearArgs) -> Result<Vec<f64>> {
     let bad = |what: &str| {
         anyhow::Error::new(magdamp_scenario::ScenarioError::BadValue {
@@ -199,8 +216,11 @@ fn grid(args: &LinearArgs) -> Result<Vec<f64>> {
     if !(args.f_min > 0.0 && args.f_max > args.f_min && args.f_max.is_finite()) {
         return Err(bad("--f-min/--f-max"));
     }
-    if args.points < 2 {
-        return Err(bad("--points"));
+    if !(2..=MAX_POINTS).contains(&args.points) {
+        anyhow::bail!(magdamp_scenario::ScenarioError::BadValue {
+            key: "--points".into(),
+            reason: format!("must be 2 to {MAX_POINTS}"),
+        });
     }
     let mut f: Vec<f64> = (0..args.points)
         .map(|k| args.f_min * (args.f_max / args.f_min).powf(k as f64 / (args.points - 1) as f64))

@@ -23,6 +23,9 @@ mod tune;
 mod validate;
 mod view;
 
+/// Most road seeds a study over seeds takes (`--seeds`): each is a whole run.
+pub(crate) const MAX_SEEDS: u64 = 10_000;
+
 /// Design, simulate and compare magnetoelectric hybrid hydraulic dampers.
 #[derive(Parser)]
 #[command(name = "magdamp", version, about, long_about = None)]
@@ -70,8 +73,8 @@ enum Command {
         /// A reduced study (4 seeds, a 3 × 2 design map, 4-s runs) for a quick look or CI.
         #[arg(long)]
         quick: bool,
-        /// Road seeds of the Monte Carlo study (default 50; 4 with --quick).
-        #[arg(long)]
+        /// Road seeds of the Monte Carlo study (default 50; 4 with --quick; at most 10 000).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_SEEDS))]
         seeds: Option<u64>,
     },
     /// Welch PSD of one column of a CSV with a `t_s` column (e.g. timeseries.csv): writes

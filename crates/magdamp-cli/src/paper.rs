@@ -5,7 +5,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use magdamp_core::analysis::{default_segment, welch};
 use magdamp_report::paper::{self, PaperSettings, Progress};
 use magdamp_scenario::BadInput;
-use std::io::Write as _;
+use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
@@ -109,17 +109,24 @@ pub fn psd(csv_path: &Path, column: &str, segment: Option<usize>, out: &Path) ->
     let segment = segment.unwrap_or_else(|| default_segment(x.len()));
     let p = welch(&x, 1.0 / dt, segment)
         .map_err(|e| BadInput::new(format!("--segment {segment}"), e.to_string()))?;
-    let tmp = out.with_extension("partial");
-    let write = || -> std::io::Result<()> {
-        let mut f = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-        writeln!(f, "f_hz,psd")?;
-        for (fr, d) in p.frequencies.iter().zip(&p.density) {
-            writeln!(f, "{fr:e},{d:e}")?;
-        }
-        f.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, out)
-    };
-    write().with_context(|| format!("cannot write {}", out.display()))?;
+    if let Some(bin) = p.density.iter().position(|d| !d.is_finite()) {
+        return Err(BadInput::new(
+            what,
+            format!(
+                "the PSD of column {column} is not finite from {:e} Hz on: its values are too large to square (largest magnitude {:e})",
+                p.frequencies[bin],
+                x.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+            ),
+        )
+        .into());
+    }
+    let mut text = String::from("f_hz,psd\n");
+    for (fr, d) in p.frequencies.iter().zip(&p.density) {
+        let _ = writeln!(text, "{fr:e},{d:e}");
+    }
+    // Through a partial file renamed into place; a missing folder is created.
+    magdamp_scenario::output::write_text(out, &text)
+        .with_context(|| format!("cannot write {}", out.display()))?;
     println!(
         "{column}: {} samples at {:.6} Hz, segment {segment} -> {} bins in {}",
         x.len(),

@@ -28,8 +28,8 @@ pub struct SweepArgs {
     /// Run only shard I of N (0 ≤ I < N): the runs whose index is I modulo N.
     #[arg(long, value_name = "I/N", value_parser = Shard::parse)]
     shard: Option<Shard>,
-    /// Worker threads (default: RAYON_NUM_THREADS, else one per core).
-    #[arg(long, default_value_t = 0)]
+    /// Worker threads (default: RAYON_NUM_THREADS, else one per core; at most 8 per core).
+    #[arg(long, default_value_t = 0, value_parser = threads_in_range)]
     threads: usize,
     /// Check the sweep file and print its plan; run nothing.
     #[arg(long)]
@@ -236,4 +236,20 @@ fn print_plan(plan: &Plan, shard: Shard) {
         );
     }
     println!("ok: every grid point reads as a scenario");
+}
+
+/// `--threads`: 0 (the default) up to [`magdamp_batch::max_threads`].
+fn threads_in_range(text: &str) -> std::result::Result<usize, String> {
+    let n: usize = text
+        .parse()
+        .map_err(|_| format!("\"{text}\" is not a whole number"))?;
+    let most = magdamp_batch::max_threads();
+    if n <= most {
+        Ok(n)
+    } else {
+        Err(format!(
+            "{n} is more than {most} ({} per core on this machine)",
+            magdamp_batch::THREADS_PER_CORE
+        ))
+    }
 }

@@ -44,8 +44,8 @@ pub struct TuneArgs {
     /// What to minimise (averaged over the seeds).
     #[arg(long, value_enum, default_value_t = Objective::BodyAcc)]
     pub objective: Objective,
-    /// Number of road seeds: simulation.seed, seed+1, ….
-    #[arg(long, default_value_t = 5)]
+    /// Number of road seeds: simulation.seed, seed+1, … (1 to 10 000).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=crate::MAX_SEEDS))]
     pub seeds: u64,
     /// Upper limit of the mean RMS deflection, e.g. "8 mm" (a penalty beyond it).
     #[arg(long)]

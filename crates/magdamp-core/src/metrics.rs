@@ -85,6 +85,58 @@ pub struct Summary {
     pub comfort: Option<Comfort>,
 }
 
+impl Summary {
+    /// The first metric that is not finite, by name: the run's numbers overflowed (a road of
+    /// 1e300 m keeps every state finite, but not its square).
+    pub fn non_finite(&self) -> Option<&'static str> {
+        let finite = |s: &Stats| {
+            [s.rms, s.peak, s.trough, s.peak_to_valley]
+                .iter()
+                .all(|v| v.is_finite())
+        };
+        let w = &self.whole;
+        let whole = [
+            ("the body displacement's statistics", &w.body_disp_m),
+            ("the body acceleration's statistics", &w.body_acc_m_s2),
+            ("the suspension deflection's statistics", &w.deflection_m),
+            ("the dynamic tyre force's statistics", &w.tire_force_n),
+        ];
+        if let Some((name, _)) = whole.iter().find(|(_, s)| !finite(s)) {
+            return Some(name);
+        }
+        let window =
+            |s: &WindowStats| s.rms.is_finite() && s.peak.is_finite() && s.trough.is_finite();
+        if !self
+            .windows
+            .iter()
+            .all(|w| window(&w.body_disp_m) && window(&w.body_acc_m_s2))
+        {
+            return Some("a window's statistics");
+        }
+        if !(self.power_w.mean_electrical.is_finite() && self.power_w.mean_coil_loss.is_finite()) {
+            return Some("the mean power");
+        }
+        if let Some(c) = &self.comfort {
+            if !(c.wk_rms_m_s2.is_finite() && c.vdv_m_s1_75.is_finite()) {
+                return Some("the ISO 2631 comfort values");
+            }
+        }
+        None
+    }
+
+    /// The summary, or the error of a run whose metrics are not all finite (a failed run,
+    /// never a success with "RMS inf").
+    pub fn checked(self) -> crate::Result<Summary> {
+        match self.non_finite() {
+            None => Ok(self),
+            Some(variable) => Err(crate::ModelError::NonFinite {
+                time_s: self.duration_s,
+                variable,
+            }),
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug)]
 struct Accumulator {
     sum_sq: f64,

@@ -385,7 +385,7 @@ impl Simulation {
                 observer.observe(&row);
             }
         }
-        Ok(self.summary())
+        self.summary().checked()
     }
 
     /// The metrics of the rows recorded so far.

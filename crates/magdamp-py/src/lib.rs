@@ -9,7 +9,7 @@
 #![warn(missing_docs)]
 
 use magdamp_batch::{ColumnKind, Plan, ScenarioCache, SweepError};
-use magdamp_core::{simulate, Row, Scenario, TimeSeries};
+use magdamp_core::{simulate, ModelError, Row, Scenario, Simulation, TimeSeries};
 use magdamp_scenario::{Fault, ScenarioError as LoadError};
 use numpy::PyArray1;
 use pyo3::create_exception;
@@ -41,9 +41,43 @@ pub fn to_py(err: anyhow::Error) -> PyErr {
     }
 }
 
+/// How deep dicts and lists may nest in a scenario (a scenario file nests three deep).
+pub const MAX_DEPTH: usize = 32;
+
 /// A Python value (from a scenario dict) as TOML; `key` is its dotted path for error messages.
+/// Refuses a dict or list that contains itself and nesting deeper than [`MAX_DEPTH`].
 fn to_toml(value: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
+    to_toml_within(value, key, &mut Vec::new())
+}
+
+/// [`to_toml`] below the containers in `open` (their addresses: the path from the root).
+fn to_toml_within(
+    value: &Bound<'_, PyAny>,
+    key: &str,
+    open: &mut Vec<usize>,
+) -> PyResult<toml::Value> {
     use toml::Value;
+    let container = value.is_instance_of::<PyDict>()
+        || value.is_instance_of::<PyList>()
+        || value.is_instance_of::<PyTuple>();
+    if container {
+        let at = if key.is_empty() { "the scenario" } else { key };
+        let id = value.as_ptr() as usize;
+        if open.contains(&id) {
+            return Err(ScenarioError::new_err(format!(
+                "{at}: a dict or list that contains itself"
+            )));
+        }
+        if open.len() >= MAX_DEPTH {
+            return Err(ScenarioError::new_err(format!(
+                "{at}: dicts and lists nested deeper than {MAX_DEPTH} levels"
+            )));
+        }
+        open.push(id);
+        let converted = container_to_toml(value, key, open);
+        open.pop();
+        return converted;
+    }
     if value.is_instance_of::<PyBool>() {
         return Ok(Value::Boolean(value.extract()?));
     }
@@ -61,6 +95,16 @@ fn to_toml(value: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
     if value.is_instance_of::<PyString>() {
         return Ok(Value::String(value.extract()?));
     }
+    scalar_to_toml(value, key)
+}
+
+/// A dict, list or tuple as a TOML table or array.
+fn container_to_toml(
+    value: &Bound<'_, PyAny>,
+    key: &str,
+    open: &mut Vec<usize>,
+) -> PyResult<toml::Value> {
+    use toml::Value;
     if let Ok(d) = value.cast::<PyDict>() {
         let mut table = toml::Table::new();
         for (k, v) in d.iter() {
@@ -72,17 +116,26 @@ fn to_toml(value: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
             } else {
                 format!("{key}.{k}")
             };
-            table.insert(k, to_toml(&v, &path)?);
+            if k.is_empty() {
+                return Err(ScenarioError::new_err(format!(
+                    "{}: an empty key",
+                    if key.is_empty() { "the scenario" } else { key }
+                )));
+            }
+            table.insert(k, to_toml_within(&v, &path, open)?);
         }
         return Ok(Value::Table(table));
     }
-    if value.is_instance_of::<PyList>() || value.is_instance_of::<PyTuple>() {
-        let items = value
-            .try_iter()?
-            .map(|item| to_toml(&item?, key))
-            .collect::<PyResult<Vec<_>>>()?;
-        return Ok(Value::Array(items));
-    }
+    let items = value
+        .try_iter()?
+        .map(|item| to_toml_within(&item?, key, open))
+        .collect::<PyResult<Vec<_>>>()?;
+    Ok(Value::Array(items))
+}
+
+/// A number, string or boolean as TOML.
+fn scalar_to_toml(value: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
+    use toml::Value;
     // numpy scalars and other numbers: an exact integer stays one.
     if let Ok(i) = value.extract::<i64>() {
         return Ok(Value::Integer(i));
@@ -151,21 +204,92 @@ fn run<'py>(
     base_dir: Option<&str>,
 ) -> PyResult<(Option<Bound<'py, PyDict>>, String)> {
     let scenario = scenario_from(scenario, base_dir)?;
-    let result = py.detach(|| {
-        if record {
-            let mut rows = TimeSeries::default();
-            simulate(&scenario, &mut rows).map(|s| (s, Some(rows)))
-        } else {
-            simulate(&scenario, &mut ()).map(|s| (s, None))
-        }
-    });
-    let (summary, rows) = result.map_err(|e| {
+    let context = |e: ModelError| {
         to_py(anyhow::Error::from(e).context(format!("scenario \"{}\"", scenario.name)))
-    })?;
+    };
+    // Room for the rows first: a run too large for memory is refused before it starts.
+    scenario.validate().map_err(context)?;
+    let mut rows = if record {
+        Some(TimeSeries {
+            rows: reserve_rows(&scenario)?,
+        })
+    } else {
+        None
+    };
+    let mut simulation = Simulation::new(&scenario).map_err(context)?;
+    // Between blocks of steps the GIL is taken back for a moment to let Python handle signals:
+    // Ctrl-C raises KeyboardInterrupt within a block, not at the end of the run.
+    let result = py.detach(|| -> PyResult<std::result::Result<(), ModelError>> {
+        let mut steps = 0u32;
+        while !simulation.finished() {
+            match simulation.advance() {
+                Ok(Some(row)) => {
+                    if let Some(r) = rows.as_mut() {
+                        r.rows.push(row);
+                    }
+                }
+                Ok(None) => {}
+                Err(e) => return Ok(Err(e)),
+            }
+            steps += 1;
+            if steps == SIGNAL_CHECK_STEPS {
+                steps = 0;
+                Python::attach(|py| py.check_signals())?;
+            }
+        }
+        // The last recording, at t = duration.
+        if let Some(row) = simulation.advance().map_err(context)? {
+            if let Some(r) = rows.as_mut() {
+                r.rows.push(row);
+            }
+        }
+        Ok(Ok(()))
+    });
+    result?.map_err(context)?;
+    let summary = simulation.summary().checked().map_err(context)?;
     let json = serde_json::to_string(&summary)
         .map_err(|e| SimulationError::new_err(format!("summary: {e}")))?;
     let cols = rows.map(|r| columns(py, &r.rows)).transpose()?;
     Ok((cols, json))
+}
+
+/// Steps between two looks at Python's signals (about a millisecond of simulation work).
+const SIGNAL_CHECK_STEPS: u32 = 20_000;
+
+/// Room for every row of a recorded run, or `MemoryError` (with what it would take) if the
+/// rows and their numpy columns would not fit in this machine's memory.
+fn reserve_rows(scenario: &Scenario) -> PyResult<Vec<Row>> {
+    let s = &scenario.simulation;
+    let count = (s.duration / s.output_step).round() + 1.0;
+    let per_row = std::mem::size_of::<Row>() + 8 * Row::COLUMNS.len();
+    let bytes = count * per_row as f64;
+    let too_big = || {
+        pyo3::exceptions::PyMemoryError::new_err(format!(
+            "recording {count:.0} rows takes about {:.1} GB ({} columns of 8 bytes, twice: rows, then numpy arrays); this machine has {:.1} GB. Use record=False (the summary only), a longer simulation.output_step or a shorter simulation.duration",
+            bytes / 1e9,
+            Row::COLUMNS.len(),
+            physical_memory() / 1e9
+        ))
+    };
+    if !(bytes < physical_memory()) {
+        return Err(too_big());
+    }
+    let mut rows = Vec::new();
+    rows.try_reserve_exact(count as usize)
+        .map_err(|_| too_big())?;
+    Ok(rows)
+}
+
+/// The machine's memory, bytes (MemTotal of /proc/meminfo; infinite where unknown).
+fn physical_memory() -> f64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|text| {
+            let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+            let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+            Some(kib * 1024.0)
+        })
+        .unwrap_or(f64::INFINITY)
 }
 
 /// Checks a scenario without running it; returns its name.

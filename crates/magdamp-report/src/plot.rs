@@ -868,17 +868,26 @@ impl Figure {
         let svg = dir.join(format!("{}.svg", self.id));
         let png = dir.join(format!("{}.png", self.id));
         let bytes = svg_to_png(&text).map_err(|m| self.draw_error(m))?;
-        let io = |path: &Path| {
-            let path = path.to_path_buf();
-            let figure = self.id.clone();
-            move |source| PlotError::Io {
-                figure,
-                path,
-                source,
-            }
+        // Each image is written under a partial name and renamed into place: on a full disk it
+        // is absent, never truncated under its final name.
+        let write = |path: &Path, data: &[u8]| -> Result<(), PlotError> {
+            let partial = path.with_extension(format!(
+                "partial.{}",
+                path.extension().and_then(|e| e.to_str()).unwrap_or("")
+            ));
+            std::fs::write(&partial, data)
+                .and_then(|()| std::fs::rename(&partial, path))
+                .map_err(|source| {
+                    let _ = std::fs::remove_file(&partial);
+                    PlotError::Io {
+                        figure: self.id.clone(),
+                        path: path.to_path_buf(),
+                        source,
+                    }
+                })
         };
-        std::fs::write(&svg, &text).map_err(io(&svg))?;
-        std::fs::write(&png, bytes).map_err(io(&png))?;
+        write(&svg, text.as_bytes())?;
+        write(&png, &bytes)?;
         Ok(FigureFiles {
             svg,
             png,

@@ -127,6 +127,8 @@ impl<'a> Section<'a> {
 
     /// The dotted name of `key` in this section, for messages.
     pub fn key(&self, key: &str) -> String {
+        // An empty key (`"" = 1`) is shown quoted, as TOML writes it.
+        let key = if key.is_empty() { "\"\"" } else { key };
         if self.name.is_empty() {
             key.to_string()
         } else {
