@@ -26,7 +26,15 @@ fn a_second_sweep_into_a_directory_in_use_is_refused() {
     )
     .unwrap();
     let mut first = Command::new(env!("CARGO_BIN_EXE_magdamp"))
-        .args(["sweep", "long.toml", "--out", "out", "--overwrite", "--threads", "1"])
+        .args([
+            "sweep",
+            "long.toml",
+            "--out",
+            "out",
+            "--overwrite",
+            "--threads",
+            "1",
+        ])
         .current_dir(dir.path())
         .stdout(Stdio::null())
         .stderr(Stdio::null())
@@ -36,7 +44,10 @@ fn a_second_sweep_into_a_directory_in_use_is_refused() {
     let csv = dir.path().join("out/runs.csv");
     let start = Instant::now();
     while std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count()) < 3 {
-        assert!(start.elapsed() < Duration::from_secs(60), "the first sweep did not start");
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the first sweep did not start"
+        );
         std::thread::sleep(Duration::from_millis(5));
     }
     let second = magdamp(
@@ -46,7 +57,10 @@ fn a_second_sweep_into_a_directory_in_use_is_refused() {
     let still_running = first.try_wait().unwrap().is_none();
     first.kill().unwrap();
     first.wait().unwrap();
-    assert!(still_running, "the first sweep ended too early for the test");
+    assert!(
+        still_running,
+        "the first sweep ended too early for the test"
+    );
     assert_eq!(second.status.code(), Some(1), "{}", stderr(&second));
     assert!(
         stderr(&second).contains("another sweep is writing into it"),
@@ -94,11 +108,16 @@ fn a_repeated_value_on_a_long_axis_is_found() {
     let dir = tempfile::tempdir().unwrap();
     // 200 000 distinct values, the last one a repeat: refused, naming the value (one pass
     // with a set; the speed is measured, not asserted: see the report).
-    let mut values: Vec<String> = (0..200_000).map(|i| format!("\"{} kg\"", 200 + i)).collect();
+    let mut values: Vec<String> = (0..200_000)
+        .map(|i| format!("\"{} kg\"", 200 + i))
+        .collect();
     values.push("\"200 kg\"".into());
     std::fs::write(
         dir.path().join("dup.toml"),
-        format!("base = \"paper\"\n[axes]\nvehicle.sprung_mass = [{}]\n", values.join(", ")),
+        format!(
+            "base = \"paper\"\n[axes]\nvehicle.sprung_mass = [{}]\n",
+            values.join(", ")
+        ),
     )
     .unwrap();
     let o = magdamp(&["sweep", "dup.toml", "--check"], dir.path());

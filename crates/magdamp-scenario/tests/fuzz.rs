@@ -54,19 +54,45 @@ fn value() -> impl Strategy<Value = String> {
         -1e6f64..1e6,
     ];
     let unit = prop_oneof![
-        Just(""), Just(" s"), Just(" ms"), Just(" Hz"), Just(" kg"), Just(" N/m"),
-        Just(" N*s/m"), Just(" m"), Just(" mm"), Just(" ohm"), Just(" H"), Just(" V"),
-        Just(" A"), Just(" m^2"), Just(" km/h"), Just(" furlong"),
+        Just(""),
+        Just(" s"),
+        Just(" ms"),
+        Just(" Hz"),
+        Just(" kg"),
+        Just(" N/m"),
+        Just(" N*s/m"),
+        Just(" m"),
+        Just(" mm"),
+        Just(" ohm"),
+        Just(" H"),
+        Just(" V"),
+        Just(" A"),
+        Just(" m^2"),
+        Just(" km/h"),
+        Just(" furlong"),
     ];
     prop_oneof![
         (number, unit).prop_map(|(n, u)| format!("\"{n:e}{u}\"")),
         any::<i64>().prop_map(|i| i.to_string()),
-        any::<f64>().prop_map(|f| if f.is_finite() { format!("{f:e}") } else { "nan".into() }),
+        any::<f64>().prop_map(|f| if f.is_finite() {
+            format!("{f:e}")
+        } else {
+            "nan".into()
+        }),
         Just("true".to_string()),
         Just("[1, 2]".to_string()),
         Just("{ a = 1 }".to_string()),
-        prop::sample::select(vec!["\"sine\"", "\"pid\"", "\"lqr\"", "\"skyhook\"", "\"current\"", "\"force\"", "\"iso8608\"", "\"bump\""])
-            .prop_map(str::to_string),
+        prop::sample::select(vec![
+            "\"sine\"",
+            "\"pid\"",
+            "\"lqr\"",
+            "\"skyhook\"",
+            "\"current\"",
+            "\"force\"",
+            "\"iso8608\"",
+            "\"bump\""
+        ])
+        .prop_map(str::to_string),
         "[a-z ]{0,6}".prop_map(|s| format!("\"{s}\"")),
     ]
 }
