@@ -61,7 +61,7 @@ fn a_second_sweep_into_a_directory_in_use_is_refused() {
         still_running,
         "the first sweep ended too early for the test"
     );
-    assert_eq!(second.status.code(), Some(1), "{}", stderr(&second));
+    assert_eq!(second.status.code(), Some(2), "{}", stderr(&second));
     assert!(
         stderr(&second).contains("another sweep is writing into it"),
         "{}",

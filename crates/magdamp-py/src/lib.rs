@@ -9,7 +9,7 @@
 #![warn(missing_docs)]
 
 use magdamp_batch::{ColumnKind, Plan, ScenarioCache, SweepError};
-use magdamp_core::{simulate, ModelError, Row, Scenario, Simulation, TimeSeries};
+use magdamp_core::{ModelError, Row, Scenario, Simulation, TimeSeries};
 use magdamp_scenario::{Fault, ScenarioError as LoadError};
 use numpy::PyArray1;
 use pyo3::create_exception;
