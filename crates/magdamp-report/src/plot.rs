@@ -141,6 +141,8 @@ pub struct Axis {
     pub range: Option<(f64, f64)>,
     /// Names of the categories at 0, 1, 2, … (a categorical axis); empty for a numeric axis.
     pub categories: Vec<String>,
+    /// A count (seeds, turns, evaluations): ticks only at whole numbers.
+    pub whole: bool,
 }
 
 impl Axis {
@@ -151,6 +153,15 @@ impl Axis {
             scale: Scale::Linear,
             range: None,
             categories: Vec::new(),
+            whole: false,
+        }
+    }
+
+    /// A linear axis of a count (road seeds, evaluations): ticks only at whole numbers.
+    pub fn count(label: impl Into<String>) -> Axis {
+        Axis {
+            whole: true,
+            ..Axis::linear(label)
         }
     }
 
@@ -514,6 +525,8 @@ enum TickFormat {
     Power,
     /// Names at integer positions.
     Names(Vec<String>),
+    /// Whole numbers only (a count); other positions unlabelled.
+    Whole,
 }
 
 impl TickFormat {
@@ -523,6 +536,9 @@ impl TickFormat {
         }
         let (lo, hi) = (range.start, range.end);
         let big = lo.abs().max(hi.abs());
+        if axis.whole && axis.scale == Scale::Linear && big < 1e5 {
+            return TickFormat::Whole;
+        }
         match axis.scale {
             Scale::Log => {
                 if lo >= 1e-3 && hi < 1e5 {
@@ -585,6 +601,14 @@ impl TickFormat {
                     format!("10{}", superscript(e))
                 } else {
                     format!("{m}×10{}", superscript(e))
+                }
+            }
+            TickFormat::Whole => {
+                let i = v.round();
+                if (v - i).abs() > 1e-6 {
+                    String::new()
+                } else {
+                    format!("{}", i as i64)
                 }
             }
             TickFormat::Names(names) => {
@@ -1048,7 +1072,7 @@ impl Figure {
         xr: X,
         yr: Y,
         (fx, fy): &(TickFormat, TickFormat),
-        (_, y_range): &(Range<f64>, Range<f64>),
+        (x_range, y_range): &(Range<f64>, Range<f64>),
     ) -> Result<(), PlotError>
     where
         DB: DrawingBackend,
@@ -1094,14 +1118,15 @@ impl Figure {
             }
         };
         let mut chart = build(&chart_area).map_err(|e| err(&e))?;
-        let x_labels = match fx {
+        // A count's axis asks for no more labels than it has whole numbers, so that the nice
+        // steps plotters chooses are whole too.
+        let labels = |f: &TickFormat, r: &Range<f64>| match f {
             TickFormat::Names(n) => n.len() + 1,
+            TickFormat::Whole => ((r.end - r.start).abs().floor() as usize + 1).clamp(2, 8),
             _ => 8,
         };
-        let y_labels = match fy {
-            TickFormat::Names(n) => n.len() + 1,
-            _ => 8,
-        };
+        let x_labels = labels(fx, x_range);
+        let y_labels = labels(fy, y_range);
         chart
             .configure_mesh()
             .x_desc(&panel.x.label)
@@ -1452,6 +1477,17 @@ mod tests {
         assert_eq!(f.format(1.0), "b");
         assert_eq!(f.format(0.5), "");
         assert_eq!(f.format(2.0), "");
+    }
+
+    #[test]
+    fn a_count_axis_labels_whole_numbers_only() {
+        let f = TickFormat::for_axis(&Axis::count("road seed"), &(0.84..4.16));
+        assert_eq!(f.format(1.0), "1");
+        assert_eq!(f.format(1.5), "");
+        assert_eq!(f.format(50.0), "50");
+        // A plain linear axis over the same range keeps its decimals.
+        let g = TickFormat::for_axis(&Axis::linear("x"), &(0.84..4.16));
+        assert_eq!(g.format(1.5), "1.5");
     }
 
     #[test]

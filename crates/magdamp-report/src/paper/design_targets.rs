@@ -146,8 +146,12 @@ pub(crate) fn design_targets(ctx: &Context) -> Result<Study, ReportError> {
         ),
         1,
         vec![Panel::new(
-            "body displacement RMS (left) and body acceleration RMS (right)",
-            Axis::linear("objective").range(-0.5, 1.6),
+            "reduction of each objective, mean and 95 % CI",
+            Axis::categories(
+                "objective",
+                ["body displacement RMS", "body acceleration RMS"],
+            )
+            .range(-0.5, 1.6),
             Axis::linear("reduction against passive (%)"),
             series,
         )

@@ -122,7 +122,7 @@ pub(crate) fn monte_carlo(ctx: &Context) -> Result<MonteCarlo, ReportError> {
         if claim.is_some() {
             axis = axis.range(-0.05 * claim.unwrap_or(0.0), 1.1 * claim.unwrap_or(0.0));
         }
-        Panel::new(title, Axis::linear("road seed"), axis, series)
+        Panel::new(title, Axis::count("road seed"), axis, series)
             .note(format!(
                 "mean {:.2} % (95 % CI {:.2}…{:.2} %)",
                 a.stats.mean, a.stats.ci95_low, a.stats.ci95_high
@@ -330,7 +330,7 @@ pub(crate) fn monte_carlo(ctx: &Context) -> Result<MonteCarlo, ReportError> {
             .legend(Legend::LowerRight),
             Panel::new(
                 "Wk-weighted RMS body acceleration per seed",
-                Axis::linear("road seed"),
+                Axis::count("road seed"),
                 Axis::linear("a_w RMS (m/s²)"),
                 vec![
                     Series::line(
@@ -350,7 +350,7 @@ pub(crate) fn monte_carlo(ctx: &Context) -> Result<MonteCarlo, ReportError> {
             ),
             Panel::new(
                 "a_w RMS reduction per seed",
-                Axis::linear("road seed"),
+                Axis::count("road seed"),
                 Axis::linear("reduction against passive (%)"),
                 vec![Series::points(
                     "semi-active against passive",
