@@ -145,115 +145,14 @@ impl magdamp_study::Progress for Bar {
     }
 }
 
-fn header(spec: &DesignSpec) -> String {
-    let mut h = vec!["candidate".to_string(), "generation".into()];
-    h.extend(spec.variables.iter().map(|v| v.key.clone()));
-    h.extend(Limit::ALL.iter().map(|l| l.column().to_string()));
-    for r in &spec.roads {
-        for m in &spec.objectives {
-            h.push(format!("{}_reduction_pct_{}", m.key(), r.name));
-        }
-    }
-    h.extend(design::objective_columns(spec));
-    h.push("feasible".into());
-    h.push("reason".into());
-    h.join(",")
-}
-
-fn csv_cell(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
-fn row(spec: &DesignSpec, c: &Candidate) -> String {
-    let num = |v: f64| {
-        if v.is_finite() {
-            format!("{v:?}")
-        } else {
-            String::new()
-        }
-    };
-    let mut cells = vec![c.index.to_string(), c.generation.to_string()];
-    // A gain the candidate's controller kind does not have is left empty.
-    cells.extend(c.values.iter().enumerate().map(|(i, v)| {
-        if spec.applies(&c.values, i) {
-            csv_cell(&value_text(v))
-        } else {
-            String::new()
-        }
-    }));
-    cells.extend(c.outcome.values.iter().map(|v| num(*v)));
-    if c.per_road.is_empty() {
-        // Rejected by the model: no per-road reductions.
-        cells.extend(std::iter::repeat_n(
-            String::new(),
-            spec.roads.len() * spec.objectives.len(),
-        ));
-    }
-    for r in &c.per_road {
-        cells.extend(r.iter().map(|v| num(*v)));
-    }
-    cells.extend(c.objectives.iter().map(|v| num(*v)));
-    cells.push(c.feasible().to_string());
-    cells.push(csv_cell(&c.reasons.join("; ")));
-    cells.join(",")
-}
-
-fn table(spec: &DesignSpec, rows: &[&Candidate]) -> String {
-    let mut s = header(spec);
-    s.push('\n');
-    for c in rows {
-        s += &row(spec, c);
-        s.push('\n');
-    }
-    s
-}
-
-#[derive(Serialize)]
-struct ParetoDesign<'a> {
-    candidate: usize,
-    file: String,
-    variables: Vec<(&'a str, String)>,
-    objectives: Vec<(&'static str, f64)>,
-    /// Per road and seed: the reductions, as `magdamp compare` of the road's design file with
-    /// that seed gives them.
-    per_run: Vec<PerRun<'a>>,
-    constraints: Vec<(&'static str, f64)>,
-}
-
-#[derive(Serialize)]
-struct PerRun<'a> {
-    road: &'a str,
-    seed: u64,
-    reductions: Vec<(&'static str, f64)>,
-}
-
 #[derive(Serialize)]
 struct Report<'a> {
-    study: &'a DesignSpec,
-    evaluations: usize,
-    resumed: usize,
-    feasible: usize,
+    #[serde(flatten)]
+    summary: design::report::Summary<'a>,
     elapsed_s: f64,
     evaluations_per_s: f64,
     run_steps_per_s_per_core: f64,
     threads: usize,
-    pareto: Vec<ParetoDesign<'a>>,
-    chosen: Option<usize>,
-    chosen_target_score: Option<f64>,
-    verification: Option<Vec<design::RoadVerification>>,
-    power_to_reach: Option<PowerToReach>,
-}
-
-#[derive(Serialize)]
-struct PowerToReach {
-    candidate: usize,
-    mean_coil_power_w: f64,
-    peak_coil_power_w: f64,
-    objectives: Vec<(&'static str, f64)>,
 }
 
 /// Runs `magdamp design`.
@@ -298,11 +197,7 @@ pub fn run(args: &DesignArgs) -> Result<()> {
     let eps = evaluated as f64 / elapsed.max(1e-9);
     let sps = result.steps as f64 / elapsed.max(1e-9) / threads as f64;
 
-    let verify_seeds: Vec<u64> = if args.quick {
-        spec.verify_seeds.iter().copied().take(10).collect()
-    } else {
-        spec.verify_seeds.clone()
-    };
+    let verify_seeds = design::report::verify_seeds(&spec, args.quick);
     let verification = result
         .best
         .map(|b| design::verify(&spec, &result.candidates[b].values, &verify_seeds))
@@ -395,23 +290,15 @@ fn write(
     verification: Option<&[design::RoadVerification]>,
 ) -> Result<()> {
     let all: Vec<&Candidate> = result.candidates.iter().collect();
-    output::write_text(&out.join("candidates.csv"), &table(spec, &all))?;
+    output::write_text(&out.join("candidates.csv"), &design::table::csv(spec, &all))?;
     let front: Vec<&Candidate> = result
         .pareto
         .iter()
         .map(|&i| &result.candidates[i])
         .collect();
-    output::write_text(&out.join("pareto.csv"), &table(spec, &front))?;
-    let mut pareto = Vec::new();
+    output::write_text(&out.join("pareto.csv"), &design::table::csv(spec, &front))?;
     for c in &front {
-        let name = format!("design_{:05}", c.index);
-        let mut per_run = Vec::new();
         for (r, road) in spec.roads.iter().enumerate() {
-            let file = if r == 0 {
-                format!("designs/{name}.toml")
-            } else {
-                format!("designs/{name}_{}.toml", road.name)
-            };
             let head = format!(
                 "# Design {} of the study \"{}\" on road \"{}\" (seed {}), written by `magdamp design`.\n\
                  # Its reductions on the study's seeds are in design.json; `magdamp compare` of this file reproduces the first.\n",
@@ -420,75 +307,18 @@ fn write(
                 road.name,
                 road.seeds[0]
             );
-            output::write_text(&out.join(&file), &design::design_toml(spec, c, r, &head)?)?;
-            for (k, &seed) in road.seeds.iter().enumerate() {
-                per_run.push(PerRun {
-                    road: &road.name,
-                    seed,
-                    reductions: spec
-                        .objectives
-                        .iter()
-                        .enumerate()
-                        .map(|(j, m)| (m.key(), c.per_run(spec, r, k, j)))
-                        .collect(),
-                });
-            }
+            output::write_text(
+                &out.join(design::report::design_file(spec, c.index, r)),
+                &design::design_toml(spec, c, r, &head)?,
+            )?;
         }
-        pareto.push(ParetoDesign {
-            candidate: c.index,
-            file: format!("designs/{name}.toml"),
-            variables: spec
-                .variables
-                .iter()
-                .zip(&c.values)
-                .enumerate()
-                .filter(|(i, _)| spec.applies(&c.values, *i))
-                .map(|(_, (v, x))| (v.key.as_str(), value_text(x)))
-                .collect(),
-            objectives: spec
-                .objectives
-                .iter()
-                .map(|m| m.key())
-                .zip(c.objectives.iter().copied())
-                .collect(),
-            per_run,
-            constraints: Limit::ALL
-                .iter()
-                .map(|l| l.column())
-                .zip(c.outcome.values.iter().copied())
-                .collect(),
-        });
     }
-    let power = design::power_to_reach(spec, &result.candidates).map(|i| {
-        let c = &result.candidates[i];
-        PowerToReach {
-            candidate: i,
-            mean_coil_power_w: c.value(Limit::MeanCoilPower),
-            peak_coil_power_w: c.value(Limit::PeakCoilPower),
-            objectives: spec
-                .objectives
-                .iter()
-                .map(|m| m.key())
-                .zip(c.objectives.iter().copied())
-                .collect(),
-        }
-    });
     let report = Report {
-        study: spec,
-        evaluations: result.candidates.len(),
-        resumed: result.resumed,
-        feasible: result.candidates.iter().filter(|c| c.feasible()).count(),
+        summary: design::report::summary(spec, result, verification),
         elapsed_s: elapsed,
         evaluations_per_s: eps,
         run_steps_per_s_per_core: sps,
         threads,
-        pareto,
-        chosen: result.best,
-        chosen_target_score: result
-            .best
-            .map(|b| design::target_score(spec, &result.candidates[b])),
-        verification: verification.map(|v| v.to_vec()),
-        power_to_reach: power,
     };
     output::write_json(&out.join("design.json"), &report)?;
     magdamp_report::design::pareto_figure(spec, result)

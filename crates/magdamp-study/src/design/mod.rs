@@ -9,8 +9,10 @@
 //! Evaluations are journalled ([`JournalEntry`]) so that a killed study resumes where it stopped
 //! and ends exactly as an uninterrupted one.
 
+pub mod report;
 pub mod search;
 pub mod spec;
+pub mod table;
 
 use crate::ensemble;
 use crate::error::{Result, StudyError};
