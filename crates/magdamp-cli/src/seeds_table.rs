@@ -7,74 +7,15 @@ use crate::scenario_args::Overrides;
 use crate::table::trim;
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use magdamp_core::analysis::{mean_ci95, MeanCi};
-use magdamp_core::metrics::{reduction_percent, Window, WindowStats};
-use magdamp_core::{Comparison, Scenario};
+use magdamp_core::analysis::MeanCi;
+use magdamp_core::Scenario;
 use magdamp_scenario::{output, BadInput};
 use magdamp_study::{compare, ensemble};
-use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
 
 /// The most seeds one `compare --seeds` runs (each seed is two runs).
 pub const MAX_SEEDS: u64 = 100_000;
-
-/// One cell over the seeds.
-#[derive(Serialize)]
-struct Cell {
-    passive: MeanCi,
-    controlled: MeanCi,
-    /// Paired per-seed `100 (|passive| − |controlled|) / |passive|`, %.
-    reduction_percent: Option<MeanCi>,
-}
-
-#[derive(Serialize)]
-struct WindowCells {
-    start_s: f64,
-    end_s: f64,
-    body_disp_m: [Cell; 3],
-    body_acc_m_s2: [Cell; 3],
-}
-
-#[derive(Serialize)]
-struct SeedsReport<'a> {
-    scenario: &'a str,
-    seeds: &'a [u64],
-    /// Each window: trough, peak, RMS.
-    windows: Vec<WindowCells>,
-    /// Whole-run metrics (RMS and more) over the seeds.
-    whole: &'a [compare::MetricOverSeeds],
-}
-
-fn cell(cs: &[Comparison], pick: impl Fn(&Comparison) -> (f64, f64)) -> Option<Cell> {
-    let (p, c): (Vec<f64>, Vec<f64>) = cs.iter().map(pick).unzip();
-    let r: Option<Vec<f64>> = p
-        .iter()
-        .zip(&c)
-        .map(|(p, c)| reduction_percent(*p, *c))
-        .collect();
-    Some(Cell {
-        passive: mean_ci95(&p)?,
-        controlled: mean_ci95(&c)?,
-        reduction_percent: r.and_then(|r| mean_ci95(&r)),
-    })
-}
-
-fn window_cells(
-    cs: &[Comparison],
-    k: usize,
-    pick: impl Fn(&Window) -> WindowStats + Copy,
-) -> Option<[Cell; 3]> {
-    let at = |f: fn(&WindowStats) -> f64| {
-        cell(cs, move |c| {
-            (
-                f(&pick(&c.passive.windows[k])),
-                f(&pick(&c.controlled.windows[k])),
-            )
-        })
-    };
-    Some([at(|w| w.trough)?, at(|w| w.peak)?, at(|w| w.rms)?])
-}
 
 /// `mean ± half-width` of the 95 % interval, scaled.
 fn pm(m: &MeanCi, scale: f64, digits: usize) -> String {
@@ -93,7 +34,7 @@ fn table(
     title: &str,
     unit: &str,
     scale: f64,
-    windows: &[(f64, f64, &[Cell; 3])],
+    windows: &[(f64, f64, &[compare::Cell; 3])],
 ) {
     let _ = writeln!(out, "\n{title}");
     let _ = writeln!(
@@ -157,19 +98,8 @@ pub fn compare_over_seeds(scenario: &str, overrides: &Overrides, n: u64, out: &P
     let result = compare::compare_over_seeds(&scenario, &seeds, &|| bar.inc(1));
     bar.finish_and_clear();
     let result = result?;
-    let cs = &result.comparisons;
-
-    let windows: Vec<WindowCells> = (0..cs[0].passive.windows.len())
-        .filter_map(|k| {
-            let w = &cs[0].passive.windows[k];
-            Some(WindowCells {
-                start_s: w.start_s,
-                end_s: w.end_s,
-                body_disp_m: window_cells(cs, k, |w| w.body_disp_m)?,
-                body_acc_m_s2: window_cells(cs, k, |w| w.body_acc_m_s2)?,
-            })
-        })
-        .collect();
+    let report = result.report();
+    let windows = &report.windows;
 
     let mut text = String::new();
     let _ = writeln!(
@@ -222,12 +152,6 @@ pub fn compare_over_seeds(scenario: &str, overrides: &Overrides, n: u64, out: &P
         );
     }
 
-    let report = SeedsReport {
-        scenario: &scenario.name,
-        seeds: &seeds,
-        windows,
-        whole: &result.metrics,
-    };
     std::fs::create_dir_all(out).map_err(|e| magdamp_scenario::ScenarioError::Io {
         path: out.to_path_buf(),
         message: e.to_string(),

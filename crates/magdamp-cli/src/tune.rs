@@ -5,7 +5,6 @@
 use anyhow::{bail, Context, Result};
 use argmin::core::observers::Observe;
 use argmin::core::{State, KV};
-use magdamp_core::Scenario;
 use magdamp_scenario::{output, ScenarioError};
 use magdamp_study::tune::{self, TuneSettings, TuneState, Tuned};
 use std::path::{Path, PathBuf};
@@ -95,22 +94,7 @@ impl Observe<TuneState> for Spinner {
 }
 
 pub(crate) fn quantity(text: &str, dim: magdamp_units::Dimension, flag: &str) -> Result<f64> {
-    let bad = |reason: String| ScenarioError::BadValue {
-        key: flag.into(),
-        reason,
-    };
-    let q = magdamp_units::parse_quantity(text).map_err(|e| bad(e.to_string()))?;
-    if q.dimension != dim && !(q.dimension.is_dimensionless()) {
-        bail!(bad(format!(
-            "\"{text}\" is a {}, expected a {}",
-            q.dimension.describe(),
-            dim.describe()
-        )));
-    }
-    if !(q.value > 0.0 && q.value.is_finite()) {
-        bail!(bad("must be positive".into()));
-    }
-    Ok(q.value)
+    Ok(tune::positive_quantity(text, dim, flag)?)
 }
 
 fn outputs(dir: &Path) -> Vec<PathBuf> {
@@ -165,7 +149,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     };
     let opt = tune::optimise(&scenario, gains, &settings, Spinner::new("tune"))?;
     let Tuned {
-        gains,
+        gains: _,
         passive,
         start,
         best,
@@ -174,28 +158,9 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         termination: _,
     } = &opt;
     let seeds = &settings.seeds;
-    let tuned = Scenario {
-        controller: opt.controller(&scenario.controller),
-        ..scenario.clone()
-    };
-
-    let note = format!(
-        "tuned by `magdamp tune {} --objective {}` over seeds {:?}",
-        args.scenario,
-        objective.key(),
-        seeds
-    );
+    let note = tune::tuned_note(&args.scenario, objective, seeds);
     let (text, base_dir) = (source.resolved_text()?, source.base_dir.clone());
-    let toml_text = tune::tuned_toml(&text, &base_dir, &tuned, gains, &best.values, &note)?;
-    // The file must load back to exactly the tuned controller.
-    let reloaded = magdamp_scenario::from_toml_str(&toml_text, "tuned.toml", &base_dir)
-        .context("the tuned scenario does not load back")?;
-    if reloaded.controller != tuned.controller {
-        bail!(
-            "the tuned scenario loads back with another controller: {:?}",
-            reloaded.controller
-        );
-    }
+    let toml_text = opt.tuned_file(&scenario, &text, &base_dir, &note)?;
 
     let best_eval = best.result.as_ref().context("no successful evaluation")?;
     let csv = opt.history_csv();

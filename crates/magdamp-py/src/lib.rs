@@ -10,7 +10,7 @@
 
 use magdamp_batch::{ColumnKind, Plan, ScenarioCache, SweepError};
 use magdamp_core::{ModelError, Row, Scenario, Simulation, TimeSeries};
-use magdamp_scenario::{Fault, ScenarioError as LoadError};
+use magdamp_scenario::{Fault, ScenarioError as LoadError, Source};
 use numpy::PyArray1;
 use pyo3::create_exception;
 use pyo3::prelude::*;
@@ -23,6 +23,12 @@ create_exception!(
     ScenarioError,
     pyo3::exceptions::PyValueError,
     "A scenario magdamp rejects (the CLI's exit status 2); the message names the key."
+);
+create_exception!(
+    _magdamp,
+    PlausibilityWarning,
+    pyo3::exceptions::PyUserWarning,
+    "A scenario value that is almost surely a unit slip (a bare number read in SI far outside what its key takes); the CLI prints the same text as a warning."
 );
 create_exception!(
     _magdamp,
@@ -149,37 +155,72 @@ fn scalar_to_toml(value: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> 
     )))
 }
 
-fn loaded(result: magdamp_scenario::Result<Scenario>) -> PyResult<Scenario> {
-    result.map_err(|e| to_py(anyhow::Error::from(e)))
-}
-
-/// A scenario from what Python passes: a dict (the TOML's tables as dicts), a path-like, or a
-/// string that is a path or preset name — or, if it holds a newline or `=`, TOML text. Relative
-/// paths inside a dict or text (a recorded road) are relative to `base_dir`, default the working
-/// directory.
-fn scenario_from(value: &Bound<'_, PyAny>, base_dir: Option<&str>) -> PyResult<Scenario> {
+/// A scenario's source from what Python passes: a dict (the TOML's tables as dicts), a
+/// path-like, or a string that is a path or preset name — or, if it holds a newline or `=`, TOML
+/// text. Relative paths inside a dict or text (a recorded road) are relative to `base_dir`,
+/// default the working directory. `set` holds `key=value` overrides and `seed` sets
+/// `simulation.seed`, as `--set` and `--seed` of the CLI.
+fn source_from(
+    value: &Bound<'_, PyAny>,
+    base_dir: Option<&str>,
+    set: &[String],
+    seed: Option<u64>,
+) -> PyResult<Source> {
     let base = Path::new(base_dir.unwrap_or("."));
-    if value.is_instance_of::<PyDict>() {
+    let bad = |e: LoadError| to_py(anyhow::Error::from(e));
+    let mut source = if value.is_instance_of::<PyDict>() {
         let table = to_toml(value, "")?;
         let text = toml::to_string(&table)
             .map_err(|e| ScenarioError::new_err(format!("the scenario dict: {e}")))?;
-        return loaded(magdamp_scenario::from_toml_str(&text, "<dict>", base));
-    }
-    if value.is_instance_of::<PyString>() {
+        Source::from_text(&text, "<dict>", base, None).map_err(bad)?
+    } else if value.is_instance_of::<PyString>() {
         let s: String = value.extract()?;
         if s.contains('\n') || s.contains('=') {
-            return loaded(magdamp_scenario::from_toml_str(&s, "<string>", base));
+            Source::from_text(&s, "<string>", base, None).map_err(bad)?
+        } else {
+            Source::open(&s).map_err(bad)?
         }
-        return loaded(magdamp_scenario::load(&s));
-    }
-    if value.hasattr("__fspath__")? {
+    } else if value.hasattr("__fspath__")? {
         let path: String = value.call_method0("__fspath__")?.extract()?;
-        return loaded(magdamp_scenario::load(&path));
+        Source::open(&path).map_err(bad)?
+    } else {
+        return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "a scenario is a path, a preset name, TOML text or a dict, not {}",
+            value.get_type().name()?
+        )));
+    };
+    for assignment in set {
+        source.set(assignment).map_err(bad)?;
     }
-    Err(pyo3::exceptions::PyTypeError::new_err(format!(
-        "a scenario is a path, a preset name, TOML text or a dict, not {}",
-        value.get_type().name()?
-    )))
+    if let Some(seed) = seed {
+        source.set_seed(seed).map_err(bad)?;
+    }
+    Ok(source)
+}
+
+/// Reads `source`; each plausibility warning of the reader (a bare number far outside what its
+/// key takes: `static_gap = 15` is 15 m) becomes a Python `magdamp.PlausibilityWarning` with the
+/// text the CLI prints after `magdamp: warning: `.
+fn read_source(py: Python<'_>, source: &Source) -> PyResult<Scenario> {
+    let (scenario, warnings) = source.read().map_err(|e| to_py(e.into()))?;
+    let category = py.get_type::<PlausibilityWarning>();
+    for w in warnings {
+        let text = std::ffi::CString::new(w.message.replace('\0', " "))
+            .unwrap_or_else(|_| c"implausible value".into());
+        PyErr::warn(py, &category, &text, 2)?;
+    }
+    Ok(scenario)
+}
+
+/// The scenario of what Python passes (see [`source_from`]) with the overrides, its warnings
+/// given to Python.
+fn scenario_from(
+    value: &Bound<'_, PyAny>,
+    base_dir: Option<&str>,
+    set: &[String],
+    seed: Option<u64>,
+) -> PyResult<Scenario> {
+    read_source(value.py(), &source_from(value, base_dir, set, seed)?)
 }
 
 /// The columns of `timeseries.csv`, each a numpy array.
@@ -196,14 +237,16 @@ fn columns<'py>(py: Python<'py>, rows: &[Row]) -> PyResult<Bound<'py, PyDict>> {
 /// the `timeseries.csv` columns (None with `record=False`), `summary_json` the text of
 /// `summary.json`.
 #[pyfunction]
-#[pyo3(signature = (scenario, record = true, base_dir = None))]
+#[pyo3(signature = (scenario, record = true, base_dir = None, set = Vec::new(), seed = None))]
 fn run<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
     record: bool,
     base_dir: Option<&str>,
+    set: Vec<String>,
+    seed: Option<u64>,
 ) -> PyResult<(Option<Bound<'py, PyDict>>, String)> {
-    let scenario = scenario_from(scenario, base_dir)?;
+    let scenario = scenario_from(scenario, base_dir, &set, seed)?;
     let context = |e: ModelError| {
         to_py(anyhow::Error::from(e).context(format!("scenario \"{}\"", scenario.name)))
     };
@@ -294,9 +337,14 @@ fn physical_memory() -> f64 {
 
 /// Checks a scenario without running it; returns its name.
 #[pyfunction]
-#[pyo3(signature = (scenario, base_dir = None))]
-fn check(scenario: &Bound<'_, PyAny>, base_dir: Option<&str>) -> PyResult<String> {
-    let scenario = scenario_from(scenario, base_dir)?;
+#[pyo3(signature = (scenario, base_dir = None, set = Vec::new(), seed = None))]
+fn check(
+    scenario: &Bound<'_, PyAny>,
+    base_dir: Option<&str>,
+    set: Vec<String>,
+    seed: Option<u64>,
+) -> PyResult<String> {
+    let scenario = scenario_from(scenario, base_dir, &set, seed)?;
     scenario.validate().map_err(|e| {
         to_py(anyhow::Error::from(e).context(format!("scenario \"{}\"", scenario.name)))
     })?;
@@ -330,27 +378,29 @@ fn show(name: &str) -> PyResult<&'static str> {
 }
 
 /// Text (TOML) or a path, from a `str`, a path-like or a dict; for sweep files.
-enum Source {
+enum SpecSource {
     Text(String, &'static str),
     Path(String),
 }
 
-fn source(value: &Bound<'_, PyAny>) -> PyResult<Source> {
+fn spec_source(value: &Bound<'_, PyAny>) -> PyResult<SpecSource> {
     if value.is_instance_of::<PyDict>() {
         let text = toml::to_string(&to_toml(value, "")?)
             .map_err(|e| ScenarioError::new_err(format!("the sweep dict: {e}")))?;
-        return Ok(Source::Text(text, "<dict>"));
+        return Ok(SpecSource::Text(text, "<dict>"));
     }
     if value.is_instance_of::<PyString>() {
         let s: String = value.extract()?;
         return Ok(if s.contains('\n') || s.contains('=') {
-            Source::Text(s, "<string>")
+            SpecSource::Text(s, "<string>")
         } else {
-            Source::Path(s)
+            SpecSource::Path(s)
         });
     }
     if value.hasattr("__fspath__")? {
-        return Ok(Source::Path(value.call_method0("__fspath__")?.extract()?));
+        return Ok(SpecSource::Path(
+            value.call_method0("__fspath__")?.extract()?,
+        ));
     }
     Err(pyo3::exceptions::PyTypeError::new_err(format!(
         "a sweep is a path, TOML text or a dict, not {}",
@@ -375,9 +425,9 @@ impl Sweep {
     #[new]
     #[pyo3(signature = (spec, base_dir = None))]
     fn new(spec: &Bound<'_, PyAny>, base_dir: Option<&str>) -> PyResult<Sweep> {
-        let spec = match source(spec)? {
-            Source::Path(p) => magdamp_batch::load_spec(Path::new(&p)),
-            Source::Text(text, origin) => {
+        let spec = match spec_source(spec)? {
+            SpecSource::Path(p) => magdamp_batch::load_spec(Path::new(&p)),
+            SpecSource::Text(text, origin) => {
                 magdamp_batch::parse_spec(&text, origin, Path::new(base_dir.unwrap_or(".")))
             }
         }
@@ -460,7 +510,6 @@ impl Sweep {
     }
 }
 
-/// The extension module.
 /// A study error as the Python exception of its exit status.
 fn study_err(e: magdamp_study::StudyError) -> PyErr {
     let message = magdamp_study::chain(&e);
@@ -471,55 +520,83 @@ fn study_err(e: magdamp_study::StudyError) -> PyErr {
     }
 }
 
-/// `magdamp compare`: the scenario against its passive twin. Without `seeds`, one run each on
-/// the scenario's seed, as `comparison.json` (JSON text); with `seeds`, the comparison over those
-/// seeds with means and 95 % confidence intervals.
+fn json_text<T: serde::Serialize>(value: &T) -> Result<String, magdamp_study::StudyError> {
+    serde_json::to_string(value)
+        .map_err(|e| magdamp_study::StudyError::bad("result", e.to_string()))
+}
+
+/// `magdamp compare`: the scenario against its passive twin. Without seeds, one run each on
+/// the scenario's seed: the text of `comparison.json`. With `seeds` (a list) or `count` (the
+/// scenario's seed and the next ones, as `--seeds N`): the text of `seeds.json`, every metric's
+/// means and 95 % confidence intervals over the seeds.
 #[pyfunction]
-#[pyo3(signature = (scenario, seeds = None, base_dir = None))]
+#[pyo3(signature = (scenario, seeds = None, count = None, base_dir = None, set = Vec::new(), seed = None))]
 fn compare(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
     seeds: Option<Vec<u64>>,
+    count: Option<u64>,
     base_dir: Option<&str>,
+    set: Vec<String>,
+    seed: Option<u64>,
 ) -> PyResult<String> {
-    let scenario = scenario_from(scenario, base_dir)?;
-    py.detach(|| -> Result<String, magdamp_study::StudyError> {
-        let text = match seeds {
-            None => {
-                let c = magdamp_study::ensemble::compare(
-                    &scenario,
-                    &[scenario.simulation.seed],
-                    &|| {},
-                )?;
-                serde_json::to_string(&c[0])
+    let scenario = scenario_from(scenario, base_dir, &set, seed)?;
+    let seeds = match (seeds, count) {
+        (Some(s), _) => Some(s),
+        (None, Some(n)) => {
+            if scenario.simulation.seed.checked_add(n).is_none() {
+                return Err(ScenarioError::new_err(format!(
+                    "seeds: {n} seeds from {} on overflow 64 bits",
+                    scenario.simulation.seed
+                )));
             }
-            Some(seeds) => serde_json::to_string(&magdamp_study::compare::compare_over_seeds(
-                &scenario,
-                &seeds,
-                &|| {},
-            )?),
-        };
-        text.map_err(|e| magdamp_study::StudyError::bad("result", e.to_string()))
+            Some(magdamp_study::ensemble::consecutive(
+                scenario.simulation.seed,
+                n,
+            ))
+        }
+        (None, None) => None,
+    };
+    if seeds.as_ref().is_some_and(|s| s.is_empty()) {
+        return Err(ScenarioError::new_err("seeds: give at least one seed"));
+    }
+    py.detach(|| match seeds {
+        None => {
+            let c =
+                magdamp_study::ensemble::compare(&scenario, &[scenario.simulation.seed], &|| {})?;
+            json_text(&c[0])
+        }
+        Some(seeds) => {
+            let c = magdamp_study::compare::compare_over_seeds(&scenario, &seeds, &|| {})?;
+            json_text(&c.report())
+        }
     })
     .map_err(study_err)
 }
 
-/// `magdamp tune`: the report `tune.json` holds (JSON text) and the tuned scenario's TOML.
+/// `magdamp tune`: returns `(tune_json, history_csv, tuned_toml)`, the three files the CLI
+/// writes. `label` is the scenario as named in `tuned.toml`'s first comment (the CLI's argument).
 #[pyfunction]
-#[pyo3(signature = (scenario, objective = "body-acc", seeds = 5, iterations = 60, max_deflection = None, max_tire_load = None, start = None))]
+#[pyo3(signature = (scenario, label, objective = "body-acc", seeds = 5, iterations = 60, max_deflection = None, max_tire_load = None, start = Vec::new(), base_dir = None, set = Vec::new(), seed = None))]
 #[allow(clippy::too_many_arguments)]
 fn tune(
     py: Python<'_>,
-    scenario: &str,
+    scenario: &Bound<'_, PyAny>,
+    label: &str,
     objective: &str,
     seeds: u64,
     iterations: u64,
-    max_deflection: Option<f64>,
-    max_tire_load: Option<f64>,
-    start: Option<Vec<(String, f64)>>,
-) -> PyResult<String> {
+    max_deflection: Option<&str>,
+    max_tire_load: Option<&str>,
+    start: Vec<(String, f64)>,
+    base_dir: Option<&str>,
+    set: Vec<String>,
+    seed: Option<u64>,
+) -> PyResult<(String, String, String)> {
     use magdamp_study::tune::{self, Objective};
-    let sc = magdamp_scenario::load(scenario).map_err(|e| to_py(e.into()))?;
+    use magdamp_units::Dimension;
+    let source = source_from(scenario, base_dir, &set, seed)?;
+    let sc = read_source(py, &source)?;
     let objective = match objective {
         "body-acc" => Objective::BodyAcc,
         "comfort" => Objective::Comfort,
@@ -531,83 +608,244 @@ fn tune(
         }
     };
     let mut gains = tune::tunable_gains(&sc).map_err(study_err)?;
-    for (name, v) in start.unwrap_or_default() {
-        tune::set_start(&mut gains, &name, v).map_err(study_err)?;
+    for (name, v) in &start {
+        if !v.is_finite() {
+            return Err(ScenarioError::new_err(format!(
+                "start: {name} = {v} is not a finite number"
+            )));
+        }
+        tune::set_start(&mut gains, name, *v).map_err(study_err)?;
     }
+    tune::check_starts(&gains).map_err(study_err)?;
     if seeds == 0 {
         return Err(ScenarioError::new_err("seeds: must be at least 1"));
     }
+    let limit = |text: Option<&str>, dim, key| {
+        text.map(|t| tune::positive_quantity(t, dim, key))
+            .transpose()
+            .map_err(study_err)
+    };
     let settings = tune::TuneSettings {
         objective,
         seeds: magdamp_study::ensemble::consecutive(sc.simulation.seed, seeds),
-        max_deflection_rms: max_deflection,
-        max_tire_load_rms: max_tire_load,
+        max_deflection_rms: limit(max_deflection, Dimension::LENGTH, "max_deflection")?,
+        max_tire_load_rms: limit(max_tire_load, Dimension::FORCE, "max_tire_load")?,
         max_iterations: iterations,
     };
+    let text = source.resolved_text().map_err(|e| to_py(e.into()))?;
+    let base_dir = source.base_dir.clone();
     py.detach(|| {
         let t = tune::optimise(&sc, gains, &settings, tune::Unobserved)?;
-        serde_json::to_string(&t.report(&sc, &settings))
-            .map_err(|e| magdamp_study::StudyError::bad("result", e.to_string()))
+        let note = tune::tuned_note(label, objective, &settings.seeds);
+        let toml_text = t.tuned_file(&sc, &text, &base_dir, &note)?;
+        Ok((
+            json_text(&t.report(&sc, &settings))?,
+            t.history_csv(),
+            toml_text,
+        ))
     })
     .map_err(study_err)
 }
 
-/// `magdamp design`: every candidate, the Pareto front and the chosen design of a study file
-/// (JSON text). No journal is kept.
+/// `magdamp linear`: returns `(linear_json, eigenvalues_csv, frequency_response_csv)`, the
+/// texts of the files the CLI writes, on the CLI's grid (`f_min … f_max`, `points`, `at`).
 #[pyfunction]
-#[pyo3(signature = (study, evaluations = None, quick = false))]
-fn design(
+#[pyo3(signature = (scenario, f_min = 0.1, f_max = 100.0, points = 300, at = Vec::new(), base_dir = None, set = Vec::new(), seed = None))]
+#[allow(clippy::too_many_arguments)]
+fn linear(
     py: Python<'_>,
-    study: &str,
-    evaluations: Option<usize>,
-    quick: bool,
-) -> PyResult<String> {
-    use magdamp_study::design::{self, spec::value_text, DesignSpec, NoJournal};
-    let path = Path::new(study);
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| SimulationError::new_err(format!("{}: {e}", path.display())))?;
-    let spec = DesignSpec::from_toml_str(&text, path.parent().unwrap_or(Path::new(".")))
-        .map_err(study_err)?;
-    let n = evaluations.unwrap_or(spec.evaluations(quick));
+    scenario: &Bound<'_, PyAny>,
+    f_min: f64,
+    f_max: f64,
+    points: usize,
+    at: Vec<f64>,
+    base_dir: Option<&str>,
+    set: Vec<String>,
+    seed: Option<u64>,
+) -> PyResult<(String, String, String)> {
+    use magdamp_study::linear as lin;
+    let freqs = lin::grid(f_min, f_max, points, &at).map_err(study_err)?;
+    let sc = scenario_from(scenario, base_dir, &set, seed)?;
     py.detach(|| {
-        let r = design::run(&spec, n, &mut NoJournal, &())?;
-        let candidates: Vec<serde_json::Value> = r
-            .candidates
-            .iter()
-            .map(|c| {
-                let vars: serde_json::Map<String, serde_json::Value> = spec
-                    .variables
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| spec.applies(&c.values, *i))
-                    .map(|(i, v)| (v.key.clone(), value_text(&c.values[i]).into()))
-                    .collect();
-                serde_json::json!({
-                    "candidate": c.index,
-                    "generation": c.generation,
-                    "variables": vars,
-                    "objectives": spec.objectives.iter().map(|m| m.key()).zip(c.objectives.iter().map(|v| if v.is_finite() { Some(*v) } else { None })).collect::<Vec<_>>(),
-                    "constraints": design::Limit::ALL.iter().map(|l| l.column()).zip(c.outcome.values.iter().map(|v| if v.is_finite() { Some(*v) } else { None })).collect::<Vec<_>>(),
-                    "feasible": c.feasible(),
-                    "reason": c.reasons.join("; "),
-                })
-            })
-            .collect();
-        serde_json::to_string(&serde_json::json!({
-            "candidates": candidates,
-            "pareto": r.pareto,
-            "chosen": r.best,
-        }))
-        .map_err(|e| magdamp_study::StudyError::bad("result", e.to_string()))
+        let an = lin::analyse(&sc)?;
+        let report = lin::report(&sc, &an);
+        let csv = lin::frequency_response_csv(
+            &lin::responses(&an.open, &freqs),
+            &lin::responses(&an.closed, &freqs),
+        );
+        Ok((json_text(&report)?, lin::eigenvalues_csv(&report), csv))
     })
     .map_err(study_err)
 }
 
+/// A design study (`magdamp design`), read and checked: its candidates can be evaluated here or
+/// in any other process (`evaluate`), and the whole search run (`run`) with a Python function
+/// that evaluates each generation's candidates (a Dask cluster's `map`).
+#[pyclass(frozen, module = "magdamp._magdamp")]
+struct Design {
+    spec: magdamp_study::design::DesignSpec,
+}
+
+/// Evaluates a generation through a Python function: `map(xs)` gets the unit-cube coordinates
+/// (a list of lists of floats) and returns one outcome text (`Design.evaluate`) per candidate.
+struct PyMap(Py<PyAny>);
+
+impl magdamp_study::design::Evaluator for PyMap {
+    fn evaluate(
+        &mut self,
+        _spec: &magdamp_study::design::DesignSpec,
+        xs: &[Vec<f64>],
+        progress: &dyn magdamp_study::Progress,
+    ) -> magdamp_study::Result<Vec<magdamp_study::design::Outcome>> {
+        let fail = |e: PyErr| magdamp_study::StudyError::bad("map", e.to_string());
+        let texts: Vec<String> = Python::attach(|py| {
+            self.0
+                .bind(py)
+                .call1((xs.to_vec(),))
+                .and_then(|r| r.extract::<Vec<String>>())
+        })
+        .map_err(fail)?;
+        progress.inc(texts.len() as u64);
+        texts
+            .iter()
+            .map(|t| magdamp_study::design::Outcome::from_json(t))
+            .collect()
+    }
+}
+
+#[pymethods]
+impl Design {
+    /// `study`: a study file's path, or its TOML text; `base_dir` is where the text's relative
+    /// paths (`study.base`) are resolved (a file's own folder for a path).
+    #[new]
+    #[pyo3(signature = (study, base_dir = None))]
+    fn new(study: &Bound<'_, PyAny>, base_dir: Option<&str>) -> PyResult<Design> {
+        use magdamp_study::design::DesignSpec;
+        let (text, dir, origin) = match spec_source(study)? {
+            SpecSource::Path(p) => {
+                let path = Path::new(&p);
+                let text = std::fs::read_to_string(path).map_err(|e| {
+                    to_py(anyhow::Error::from(LoadError::Io {
+                        path: path.to_path_buf(),
+                        message: e.to_string(),
+                    }))
+                })?;
+                let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+                (text, dir, format!("design study {}", path.display()))
+            }
+            SpecSource::Text(text, origin) => (
+                text,
+                Path::new(base_dir.unwrap_or(".")).to_path_buf(),
+                format!("design study {origin}"),
+            ),
+        };
+        let spec = DesignSpec::from_toml_str(&text, &dir).map_err(|e| {
+            let err = study_err(e);
+            let py = study.py();
+            let msg = format!("{origin}: {}", err.value(py));
+            if err.is_instance_of::<ScenarioError>(py) {
+                ScenarioError::new_err(msg)
+            } else {
+                SimulationError::new_err(msg)
+            }
+        })?;
+        Ok(Design { spec })
+    }
+
+    /// The study's name.
+    #[getter]
+    fn name(&self) -> String {
+        self.spec.name.clone()
+    }
+
+    /// The study's size: `study.evaluations`, or `study.quick_evaluations` with `quick`.
+    fn size(&self, quick: bool) -> usize {
+        self.spec.evaluations(quick)
+    }
+
+    /// The header of `candidates.csv`.
+    #[getter]
+    fn header(&self) -> Vec<String> {
+        magdamp_study::design::table::header(&self.spec)
+    }
+
+    /// Each column's type: "int", "float", "bool" or "str".
+    #[getter]
+    fn kinds(&self) -> Vec<&'static str> {
+        magdamp_study::design::table::kinds(&self.spec)
+    }
+
+    /// Evaluates the candidate at unit-cube coordinates `x` (GIL released); returns its outcome
+    /// as exact text for `run`'s `map`.
+    fn evaluate(&self, py: Python<'_>, x: Vec<f64>) -> PyResult<String> {
+        use magdamp_study::design;
+        if x.len() != self.spec.variables.len() {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "x: {} coordinates for {} variables",
+                x.len(),
+                self.spec.variables.len()
+            )));
+        }
+        let spec = &self.spec;
+        Ok(py.detach(|| design::evaluate_at(spec, &x, &design::PassiveCache::default()).to_json()))
+    }
+
+    /// Runs the search of `evaluations` candidates (default: the study's size, `quick` for the
+    /// quick one), then the chosen design's verification over the fresh seeds (`verify`).
+    /// `map` evaluates each generation (default: this machine's cores). Returns
+    /// `(candidate_rows, pareto_rows, summary_json)`: the cells of `candidates.csv` and
+    /// `pareto.csv`, and `design.json` without the timing fields.
+    #[pyo3(signature = (evaluations = None, quick = false, verify = true, map = None))]
+    fn run(
+        &self,
+        py: Python<'_>,
+        evaluations: Option<usize>,
+        quick: bool,
+        verify: bool,
+        map: Option<Py<PyAny>>,
+    ) -> PyResult<(Vec<Vec<String>>, Vec<Vec<String>>, String)> {
+        use magdamp_study::design::{self, report, table, NoJournal};
+        let spec = &self.spec;
+        let n = evaluations.unwrap_or(spec.evaluations(quick));
+        if n == 0 {
+            return Err(ScenarioError::new_err("evaluations: must be at least 1"));
+        }
+        py.detach(|| {
+            let result = match map {
+                Some(f) => design::run_with(spec, n, &mut NoJournal, &(), &mut PyMap(f))?,
+                None => design::run(spec, n, &mut NoJournal, &())?,
+            };
+            let verification = match (verify, result.best) {
+                (true, Some(b)) => Some(design::verify(
+                    spec,
+                    &result.candidates[b].values,
+                    &report::verify_seeds(spec, quick),
+                )?),
+                _ => None,
+            };
+            let rows = |idx: &mut dyn Iterator<Item = usize>| {
+                idx.map(|i| table::cells(spec, &result.candidates[i]))
+                    .collect::<Vec<_>>()
+            };
+            let all = rows(&mut (0..result.candidates.len()));
+            let front = rows(&mut result.pareto.iter().copied());
+            let summary = json_text(&report::summary(spec, &result, verification.as_deref()))?;
+            Ok((all, front, summary))
+        })
+        .map_err(study_err)
+    }
+}
+
+/// The extension module.
 #[pymodule]
 fn _magdamp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
+    m.add(
+        "PlausibilityWarning",
+        m.py().get_type::<PlausibilityWarning>(),
+    )?;
     m.add("COLUMNS", Row::COLUMNS.to_vec())?;
     m.add_class::<Sweep>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
@@ -616,6 +854,7 @@ fn _magdamp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(show, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
     m.add_function(wrap_pyfunction!(tune, m)?)?;
-    m.add_function(wrap_pyfunction!(design, m)?)?;
+    m.add_function(wrap_pyfunction!(linear, m)?)?;
+    m.add_class::<Design>()?;
     Ok(())
 }

@@ -6,7 +6,7 @@ use crate::ensemble;
 use crate::error::{Result, StudyError};
 use crate::metric::Metric;
 use magdamp_core::analysis::{mean_ci95, MeanCi};
-use magdamp_core::metrics::reduction_percent;
+use magdamp_core::metrics::{reduction_percent, Window, WindowStats};
 use magdamp_core::{Comparison, Scenario};
 use serde::Serialize;
 
@@ -99,4 +99,98 @@ pub fn compare_over_seeds(
         metrics,
         comparisons,
     })
+}
+
+/// One cell of the Table 6/7 layout over the seeds.
+#[derive(Clone, Debug, Serialize)]
+pub struct Cell {
+    /// The passive value's mean and CI.
+    pub passive: MeanCi,
+    /// The controlled value's mean and CI.
+    pub controlled: MeanCi,
+    /// Paired per-seed `100 (|passive| − |controlled|) / |passive|`, %.
+    pub reduction_percent: Option<MeanCi>,
+}
+
+/// One evaluation window of the paper's tables over the seeds: trough, peak and RMS cells.
+#[derive(Clone, Debug, Serialize)]
+pub struct WindowCells {
+    /// Window start, s.
+    pub start_s: f64,
+    /// Window end, s.
+    pub end_s: f64,
+    /// Body displacement: trough, peak, RMS.
+    pub body_disp_m: [Cell; 3],
+    /// Body acceleration: trough, peak, RMS.
+    pub body_acc_m_s2: [Cell; 3],
+}
+
+/// What `magdamp compare --seeds N` writes to `seeds.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct SeedsReport<'a> {
+    /// The scenario's name.
+    pub scenario: &'a str,
+    /// The road seeds.
+    pub seeds: &'a [u64],
+    /// Each window: trough, peak, RMS.
+    pub windows: Vec<WindowCells>,
+    /// Whole-run metrics (RMS and more) over the seeds.
+    pub whole: &'a [MetricOverSeeds],
+}
+
+fn cell(cs: &[Comparison], pick: impl Fn(&Comparison) -> (f64, f64)) -> Option<Cell> {
+    let (p, c): (Vec<f64>, Vec<f64>) = cs.iter().map(pick).unzip();
+    let r: Option<Vec<f64>> = p
+        .iter()
+        .zip(&c)
+        .map(|(p, c)| reduction_percent(*p, *c))
+        .collect();
+    Some(Cell {
+        passive: mean_ci95(&p)?,
+        controlled: mean_ci95(&c)?,
+        reduction_percent: r.and_then(|r| mean_ci95(&r)),
+    })
+}
+
+fn window_cells(
+    cs: &[Comparison],
+    k: usize,
+    pick: impl Fn(&Window) -> WindowStats + Copy,
+) -> Option<[Cell; 3]> {
+    let at = |f: fn(&WindowStats) -> f64| {
+        cell(cs, move |c| {
+            (
+                f(&pick(&c.passive.windows[k])),
+                f(&pick(&c.controlled.windows[k])),
+            )
+        })
+    };
+    Some([at(|w| w.trough)?, at(|w| w.peak)?, at(|w| w.rms)?])
+}
+
+impl SeedComparison {
+    /// The `seeds.json` report: the windows' cells and the whole-run metrics.
+    pub fn report(&self) -> SeedsReport<'_> {
+        let cs = &self.comparisons;
+        let windows = match cs.first() {
+            None => Vec::new(),
+            Some(first) => (0..first.passive.windows.len())
+                .filter_map(|k| {
+                    let w = &first.passive.windows[k];
+                    Some(WindowCells {
+                        start_s: w.start_s,
+                        end_s: w.end_s,
+                        body_disp_m: window_cells(cs, k, |w| w.body_disp_m)?,
+                        body_acc_m_s2: window_cells(cs, k, |w| w.body_acc_m_s2)?,
+                    })
+                })
+                .collect(),
+        };
+        SeedsReport {
+            scenario: &self.scenario,
+            seeds: &self.seeds,
+            windows,
+            whole: &self.metrics,
+        }
+    }
 }

@@ -3,7 +3,8 @@
 //! Studies over many runs, shared by every front end (the `magdamp` CLI, the Python package, the
 //! paper report): one scenario over many road seeds ([`ensemble`]), a scenario against its
 //! passive twin over seeds with confidence intervals ([`compare`]), tuning a controller's gains
-//! ([`tune`]), the controller comparison ([`controllers`]) and design synthesis ([`design`]).
+//! ([`tune`]), the controller comparison ([`controllers`]), the linearised plant ([`linear`]) and design
+//! synthesis ([`design`]).
 //! No printing and no files: results are values; progress goes to a [`Progress`] the caller
 //! gives (or an argmin observer, for searches).
 //!
@@ -23,6 +24,7 @@ pub mod controllers;
 pub mod design;
 pub mod ensemble;
 mod error;
+pub mod linear;
 pub mod metric;
 pub mod tune;
 

@@ -833,3 +833,61 @@ pub fn tuned_toml(
             .join(", ")
     ))
 }
+
+impl Tuned {
+    /// The tuned scenario's TOML (see [`tuned_toml`]) from the scenario's resolved TOML `text`
+    /// read from folder `dir`, checked to load back to exactly the tuned controller.
+    pub fn tuned_file(
+        &self,
+        scenario: &Scenario,
+        text: &str,
+        dir: &std::path::Path,
+        note: &str,
+    ) -> Result<String> {
+        let tuned = Scenario {
+            controller: self.controller(&scenario.controller),
+            ..scenario.clone()
+        };
+        let toml_text = tuned_toml(text, dir, &tuned, &self.gains, &self.best.values, note)?;
+        let reloaded = magdamp_scenario::from_toml_str(&toml_text, "tuned.toml", dir)
+            .map_err(|e| StudyError::bad("tuned.toml", format!("does not load back: {e}")))?;
+        if reloaded.controller != tuned.controller {
+            return Err(StudyError::bad(
+                "tuned.toml",
+                format!(
+                    "loads back with another controller: {:?}",
+                    reloaded.controller
+                ),
+            ));
+        }
+        Ok(toml_text)
+    }
+}
+
+/// The comment on top of `tuned.toml`: the command that tuned it.
+pub fn tuned_note(scenario: &str, objective: Objective, seeds: &[u64]) -> String {
+    format!(
+        "tuned by `magdamp tune {scenario} --objective {}` over seeds {seeds:?}",
+        objective.key()
+    )
+}
+
+/// A positive limit written with its unit (`"8 mm"`, `"1 kN"`; a bare number is SI) for `key`
+/// (the flag or argument), of dimension `dim`.
+pub fn positive_quantity(text: &str, dim: magdamp_units::Dimension, key: &str) -> Result<f64> {
+    let q = magdamp_units::parse_quantity(text).map_err(|e| StudyError::bad(key, e.to_string()))?;
+    if q.dimension != dim && !(q.dimension.is_dimensionless()) {
+        return Err(StudyError::bad(
+            key,
+            format!(
+                "\"{text}\" is a {}, expected a {}",
+                q.dimension.describe(),
+                dim.describe()
+            ),
+        ));
+    }
+    if !(q.value > 0.0 && q.value.is_finite()) {
+        return Err(StudyError::bad(key, "must be positive"));
+    }
+    Ok(q.value)
+}

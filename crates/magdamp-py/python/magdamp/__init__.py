@@ -9,7 +9,13 @@
 Scenarios are those of ``magdamp run`` (SCENARIO.md); the numbers are the CLI's, bit for bit. The
 GIL is released while Rust runs, so threads (or a Dask cluster) run scenarios in parallel. A
 scenario magdamp rejects raises :class:`ScenarioError` (a ``ValueError``) with the CLI's message,
-naming the key; a run that fails (diverges) raises :class:`SimulationError`.
+naming the key; a run that fails (diverges) raises :class:`SimulationError`. A value that is
+almost surely a unit slip (``static_gap = 15`` is 15 m) gives a :class:`PlausibilityWarning`
+(``warnings.warn``) with the text the CLI prints; ``warnings.simplefilter("error",
+magdamp.PlausibilityWarning)`` makes it an error, as ``--strict`` does.
+
+The studies (``compare``, ``tune``, ``linear``, ``design``) run through the same study library as
+the CLI's commands of those names and return what their files hold.
 """
 
 from __future__ import annotations
@@ -24,12 +30,13 @@ import numpy as np
 
 
 from . import _magdamp
-from ._magdamp import COLUMNS, ScenarioError, SimulationError
+from ._magdamp import COLUMNS, PlausibilityWarning, ScenarioError, SimulationError
 
 __version__ = _magdamp.__version__
 __all__ = [
-    "COLUMNS", "Result", "ScenarioError", "SimulationError", "Sweep", "check", "compare", "design",
-    "presets", "run", "show", "sweep", "tune",
+    "COLUMNS", "Design", "DesignResult", "LinearResult", "PlausibilityWarning", "Result",
+    "ScenarioError", "SimulationError", "Sweep", "TuneResult", "check", "compare", "design",
+    "linear", "presets", "run", "show", "sweep", "tune",
 ]
 
 ScenarioLike = Union[str, "os.PathLike[str]", Mapping[str, Any]]
@@ -56,24 +63,24 @@ def _base_dir(base_dir: str | os.PathLike | None) -> str | None:
     return None if base_dir is None else os.fspath(base_dir)
 
 
-def run(scenario: ScenarioLike, *, record: bool = True, base_dir: str | os.PathLike | None = None) -> Result:
+def run(scenario: ScenarioLike, *, record: bool = True, set: Mapping[str, Any] | Iterable[str] | None = None,
+        seed: int | None = None, base_dir: str | os.PathLike | None = None) -> Result:
     """Run a scenario, as ``magdamp run`` does.
 
-    ``record=False`` skips the time series (metrics only, no memory per row). ``base_dir``
-    resolves relative paths (a recorded road) in a dict or TOML text; a file's own folder is used
-    for a path.
+    ``record=False`` skips the time series (metrics only, no memory per row). ``set`` overrides
+    keys as ``--set`` does (``{"magnet.turns": 400}`` or ``["magnet.turns=400"]``); ``seed`` is
+    ``--seed``. ``base_dir`` resolves relative paths (a recorded road) in a dict or TOML text; a
+    file's own folder is used for a path.
     """
-    if isinstance(scenario, Mapping) and not isinstance(scenario, dict):
-        scenario = dict(scenario)
-    columns, summary = _magdamp.run(scenario, record, _base_dir(base_dir))
+    scenario = _scenario_arg(scenario)
+    columns, summary = _magdamp.run(scenario, record, _base_dir(base_dir), _overrides(set), seed)
     return Result(summary=json.loads(summary), timeseries=dict(columns) if columns else {})
 
 
-def check(scenario: ScenarioLike, *, base_dir: str | os.PathLike | None = None) -> str:
+def check(scenario: ScenarioLike, *, set: Mapping[str, Any] | Iterable[str] | None = None,
+          seed: int | None = None, base_dir: str | os.PathLike | None = None) -> str:
     """Parse and validate a scenario without running it; returns its name, raises ScenarioError."""
-    if isinstance(scenario, Mapping) and not isinstance(scenario, dict):
-        scenario = dict(scenario)
-    return _magdamp.check(scenario, _base_dir(base_dir))
+    return _magdamp.check(_scenario_arg(scenario), _base_dir(base_dir), _overrides(set), seed)
 
 
 def presets() -> dict[str, str]:
@@ -155,32 +162,256 @@ def sweep(spec: Union[str, "os.PathLike[str]", Mapping[str, Any]], *, runs: Iter
     return plan.columns(runs, threads=threads)
 
 
-def compare(scenario: ScenarioLike, *, seeds: Iterable[int] | None = None,
-            base_dir: str | os.PathLike | None = None) -> dict:
-    """The scenario against its passive twin, as ``magdamp compare``: without ``seeds`` one run
-    each on the scenario's seed, the content of ``comparison.json``; with ``seeds`` (a list of
-    road seeds) the comparison over them: per metric the passive and controlled values and the
-    paired reduction per seed, with mean, standard deviation and Student-t 95 % interval."""
+def _csv_columns(text: str) -> dict[str, np.ndarray]:
+    """A CSV the CLI writes (a header, then rows of numbers and words) as numpy columns: a
+    column whose every cell reads as a number is float64, any other an object array of str."""
+    import csv
+    import io
+
+    rows = list(csv.reader(io.StringIO(text)))
+    header, body = rows[0], rows[1:]
+    out: dict[str, np.ndarray] = {}
+    for j, name in enumerate(header):
+        cells = [r[j] for r in body]
+        try:
+            out[name] = np.array([float(c) for c in cells], dtype=np.float64)
+        except ValueError:
+            out[name] = np.array(cells, dtype=object)
+    return out
+
+
+def _scenario_arg(scenario: ScenarioLike):
     if isinstance(scenario, Mapping) and not isinstance(scenario, dict):
-        scenario = dict(scenario)
-    s = None if seeds is None else [int(x) for x in seeds]
-    return json.loads(_magdamp.compare(scenario, s, _base_dir(base_dir)))
+        return dict(scenario)
+    return scenario
 
 
-def tune(scenario: str | os.PathLike, *, objective: str = "body-acc", seeds: int = 5,
-         iterations: int = 60, max_deflection: float | None = None,
-         max_tire_load: float | None = None, start: Mapping[str, float] | None = None) -> dict:
-    """Tune the scenario's controller gains, as ``magdamp tune`` (a path or preset name): returns
-    what ``tune.json`` holds. ``max_deflection`` (m) and ``max_tire_load`` (N) are SI numbers;
-    ``start`` maps gain names to starting values (``--start NAME=VALUE``)."""
-    pairs = None if start is None else [(str(k), float(v)) for k, v in start.items()]
-    return json.loads(_magdamp.tune(os.fspath(scenario), objective, int(seeds), int(iterations),
-                                    max_deflection, max_tire_load, pairs))
+def _overrides(set: Mapping[str, Any] | Iterable[str] | None) -> list[str]:
+    """``set`` as ``--set`` assignments: a dict ``{"magnet.turns": 400, "road.speed": "20 km/h"}``
+    or strings ``"magnet.turns=400"``. A dict's numbers and booleans are written as TOML; its
+    strings are taken as text, as ``--set key=text`` takes them."""
+    if set is None:
+        return []
+    if isinstance(set, Mapping):
+        out = []
+        for k, v in set.items():
+            if isinstance(v, bool):
+                text = "true" if v else "false"
+            elif isinstance(v, (int, float, np.integer, np.floating)):
+                text = repr(float(v)) if isinstance(v, (float, np.floating)) else str(int(v))
+            else:
+                text = str(v)
+            out.append(f"{k}={text}")
+        return out
+    if isinstance(set, str):
+        return [set]
+    return [str(a) for a in set]
 
 
-def design(study: str | os.PathLike, *, evaluations: int | None = None, quick: bool = False) -> dict:
-    """Run a design study file, as ``magdamp design`` (no journal, no files): returns
-    ``{"candidates": [...], "pareto": [...], "chosen": N}``; each candidate has its variables,
-    objectives (reductions, %), constrained quantities, ``feasible`` and ``reason``, the rows of
-    ``candidates.csv``. ``pandas.json_normalize(result["candidates"])`` makes a table of them."""
-    return json.loads(_magdamp.design(os.fspath(study), evaluations, bool(quick)))
+def compare(scenario: ScenarioLike, *, seeds: int | Iterable[int] | None = None,
+            set: Mapping[str, Any] | Iterable[str] | None = None, seed: int | None = None,
+            base_dir: str | os.PathLike | None = None) -> dict:
+    """The scenario against its passive twin, as ``magdamp compare``.
+
+    Without ``seeds``: one run each on the scenario's seed, the content of ``comparison.json``.
+    With ``seeds=N`` (as ``--seeds N``: the scenario's seed and the next N − 1) or a list of
+    road seeds: the content of ``seeds.json`` — the paper's Table 6/7 cells per window
+    (``windows``) and every whole-run metric (``whole``: the passive and controlled values and
+    the paired reduction per seed, with mean, standard deviation and Student-t 95 % interval).
+    ``pandas.DataFrame(result["whole"])`` is a table of the metrics. ``set`` and ``seed`` are
+    ``--set`` and ``--seed``.
+    """
+    count = None
+    listed = None
+    if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
+        count = int(seeds)
+        if count < 1:
+            raise ScenarioError("seeds: must be at least 1")
+    elif seeds is not None:
+        listed = [int(x) for x in seeds]
+    return json.loads(_magdamp.compare(_scenario_arg(scenario), listed, count, _base_dir(base_dir),
+                                       _overrides(set), seed))
+
+
+def _quantity(value, key: str) -> str | None:
+    if value is None:
+        return None
+    if isinstance(value, str):
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ScenarioError(f"{key}: give a number (SI) or a quantity with its unit, such as \"8 mm\"")
+    return repr(float(value))
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    """A tuning, as ``magdamp tune`` writes it: ``report`` (``tune.json``), ``history`` (the
+    columns of ``history.csv``: one row per evaluation) and ``tuned_toml`` (``tuned.toml``, a
+    scenario ``magdamp.run`` takes)."""
+
+    report: dict
+    history: dict
+    tuned_toml: str
+
+    @property
+    def values(self) -> dict[str, float]:
+        """The tuned gains, name -> SI value."""
+        return {name: value for name, value, _unit in self.report["tuned_values"]}
+
+    def dataframe(self):
+        """The history as a pandas DataFrame."""
+        import pandas as pd
+
+        return pd.DataFrame(self.history)
+
+
+def tune(scenario: ScenarioLike, *, objective: str = "body-acc", seeds: int = 5,
+         iterations: int = 60, max_deflection: float | str | None = None,
+         max_tire_load: float | str | None = None, start: Mapping[str, float] | None = None,
+         set: Mapping[str, Any] | Iterable[str] | None = None, seed: int | None = None,
+         base_dir: str | os.PathLike | None = None) -> TuneResult:
+    """Tune the scenario's controller gains, as ``magdamp tune`` (same search, same numbers).
+
+    ``objective`` is ``"body-acc"``, ``"comfort"`` or ``"body-disp"``, averaged over ``seeds``
+    road seeds from the scenario's; ``max_deflection`` / ``max_tire_load`` are limits of the
+    mean RMS deflection and dynamic tyre load, a quantity (``"8 mm"``, ``"1 kN"``) or an SI
+    number; ``start`` maps gain names to starting values (``--start NAME=VALUE``, SI).
+    """
+    pairs = [] if start is None else [(str(k), float(v)) for k, v in start.items()]
+    arg = _scenario_arg(scenario)
+    if isinstance(arg, dict):
+        label = "<dict>"
+    elif isinstance(arg, str) and ("\n" in arg or "=" in arg):
+        label = "<string>"
+    else:
+        label = os.fspath(arg)
+    report, history, tuned = _magdamp.tune(
+        arg, label, str(objective), int(seeds), int(iterations),
+        _quantity(max_deflection, "max_deflection"), _quantity(max_tire_load, "max_tire_load"),
+        pairs, _base_dir(base_dir), _overrides(set), seed)
+    return TuneResult(report=json.loads(report), history=_csv_columns(history), tuned_toml=tuned)
+
+
+@dataclass(frozen=True)
+class LinearResult:
+    """The linearised plant, as ``magdamp linear`` writes it: ``report`` (``linear.json``: the
+    matrices, modes, the LQR design and the stationary RMS on an ISO 8608 road),
+    ``eigenvalues`` and ``frequency_response`` (the columns of ``eigenvalues.csv`` and
+    ``frequency_response.csv``)."""
+
+    report: dict
+    eigenvalues: dict
+    frequency_response: dict
+
+    def response(self, loop: str, input: str, output: str) -> dict[str, np.ndarray]:
+        """One curve: ``loop`` "passive" or "lqr", ``input`` "road" or "force", ``output``
+        "body_acc", "deflection", "deflection_rate" or "tire_load"; the frequency response
+        columns of its rows."""
+        fr = self.frequency_response
+        pick = (fr["loop"] == loop) & (fr["input"] == input) & (fr["output"] == output)
+        if not pick.any():
+            raise KeyError(f"no curve {loop}/{input}/{output}")
+        return {k: v[pick] for k, v in fr.items()}
+
+
+def linear(scenario: ScenarioLike, *, f_min: float = 0.1, f_max: float = 100.0, points: int = 300,
+           at: Iterable[float] = (), set: Mapping[str, Any] | Iterable[str] | None = None,
+           seed: int | None = None, base_dir: str | os.PathLike | None = None) -> LinearResult:
+    """The linearised plant of the scenario, passive and with the LQR loop closed, as
+    ``magdamp linear`` (``--f-min``, ``--f-max``, ``--points``, ``--at``)."""
+    report, eig, fr = _magdamp.linear(_scenario_arg(scenario), float(f_min), float(f_max),
+                                      int(points), [float(x) for x in at], _base_dir(base_dir),
+                                      _overrides(set), seed)
+    return LinearResult(report=json.loads(report), eigenvalues=_csv_columns(eig),
+                        frequency_response=_csv_columns(fr))
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    """A design study, as ``magdamp design`` finds it: ``candidates`` and ``pareto`` (typed
+    columns of ``candidates.csv`` and ``pareto.csv``: ``pandas.DataFrame(result.candidates)``),
+    ``summary`` (``design.json`` without its timing fields: the Pareto designs, the chosen one,
+    its verification over fresh seeds) and ``chosen`` (its candidate number, or None)."""
+
+    candidates: dict
+    pareto: dict
+    summary: dict
+
+    @property
+    def chosen(self) -> int | None:
+        return self.summary["chosen"]
+
+    def dataframe(self, which: str = "candidates"):
+        """``candidates`` or ``pareto`` as a pandas DataFrame."""
+        import pandas as pd
+
+        return pd.DataFrame(getattr(self, which))
+
+
+def _design_columns(header: list[str], kinds: list[str], rows: list[list[str]]) -> dict[str, np.ndarray]:
+    out: dict[str, np.ndarray] = {}
+    for j, (name, kind) in enumerate(zip(header, kinds)):
+        cells = [r[j] for r in rows]
+        if kind == "bool":
+            out[name] = np.array([c == "true" for c in cells], dtype=bool)
+        elif kind == "int" and all(cells):
+            out[name] = np.array([int(c) for c in cells], dtype=np.int64)
+        elif kind in ("int", "float"):
+            out[name] = np.array([float(c) if c else math.nan for c in cells], dtype=np.float64)
+        else:
+            out[name] = np.array(cells, dtype=object)
+    return out
+
+
+class Design:
+    """A design study of ``magdamp design``: a study file's path or its TOML text, read and
+    every key checked (a bad key raises :class:`ScenarioError` naming it).
+
+    :meth:`run` searches as the CLI does. Each generation's candidates can be evaluated
+    elsewhere: ``map`` gets a list of unit-cube coordinates and returns, for each, the text
+    :meth:`evaluate` gives for it (in any process: a Dask worker builds its own ``Design`` from
+    the same text). The results are those of a local run, bit for bit.
+    """
+
+    def __init__(self, study: Union[str, "os.PathLike[str]"], *, base_dir: str | os.PathLike | None = None):
+        if not isinstance(study, str):
+            study = os.fspath(study)
+        self._d = _magdamp.Design(study, _base_dir(base_dir))
+
+    @property
+    def name(self) -> str:
+        return self._d.name
+
+    @property
+    def header(self) -> list[str]:
+        """The columns of ``candidates.csv``."""
+        return list(self._d.header)
+
+    def size(self, quick: bool = False) -> int:
+        """``study.evaluations`` (or ``study.quick_evaluations``)."""
+        return self._d.size(bool(quick))
+
+    def evaluate(self, x: Iterable[float]) -> str:
+        """The outcome of the candidate at unit-cube coordinates ``x`` (exact text for ``map``)."""
+        return self._d.evaluate([float(v) for v in x])
+
+    def run(self, *, evaluations: int | None = None, quick: bool = False, verify: bool = True,
+            map=None) -> DesignResult:
+        """Search ``evaluations`` candidates (default the study's size; ``quick``: its quick size
+        and 10 fresh verification seeds), then verify the chosen design over the study's fresh
+        seeds (``verify=False`` skips it). ``map(xs) -> [evaluate(x) for x in xs]`` evaluates a
+        generation (default: this machine's cores)."""
+        rows, front, summary = self._d.run(None if evaluations is None else int(evaluations),
+                                           bool(quick), bool(verify), map)
+        header, kinds = self.header, list(self._d.kinds)
+        return DesignResult(candidates=_design_columns(header, kinds, rows),
+                            pareto=_design_columns(header, kinds, front),
+                            summary=json.loads(summary))
+
+
+def design(study: Union[str, "os.PathLike[str]"], *, evaluations: int | None = None, quick: bool = False,
+           verify: bool = True, map=None, base_dir: str | os.PathLike | None = None) -> DesignResult:
+    """Run a design study (a file's path or its TOML text) as ``magdamp design`` does, without
+    writing files or a journal: see :class:`Design` and :class:`DesignResult`."""
+    return Design(study, base_dir=base_dir).run(evaluations=evaluations, quick=quick,
+                                                verify=verify, map=map)

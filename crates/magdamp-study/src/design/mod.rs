@@ -523,6 +523,95 @@ impl Journal for NoJournal {
     }
 }
 
+/// Who evaluates a generation's candidates: [`Local`] (rayon, in this process) or a front end's
+/// own (the Python package hands them to a Dask cluster). Every evaluator must give the outcome
+/// [`evaluate`] gives; the search and everything derived from it are then the same.
+pub trait Evaluator {
+    /// The outcomes of the candidates at unit-cube coordinates `xs`, in order;
+    /// `progress.inc(1)` after each.
+    fn evaluate(
+        &mut self,
+        spec: &DesignSpec,
+        xs: &[Vec<f64>],
+        progress: &dyn Progress,
+    ) -> Result<Vec<Outcome>>;
+}
+
+/// Evaluates candidates on this machine's cores, the passive twins cached per hardware.
+#[derive(Default)]
+pub struct Local {
+    cache: PassiveCache,
+}
+
+impl Evaluator for Local {
+    fn evaluate(
+        &mut self,
+        spec: &DesignSpec,
+        xs: &[Vec<f64>],
+        progress: &dyn Progress,
+    ) -> Result<Vec<Outcome>> {
+        let cache = &self.cache;
+        Ok(xs
+            .par_iter()
+            .map(|x| {
+                let o = evaluate_at(spec, x, cache);
+                progress.inc(1);
+                o
+            })
+            .collect())
+    }
+}
+
+/// The variable values at unit-cube coordinates `x`.
+pub fn decode(spec: &DesignSpec, x: &[f64]) -> Vec<Value> {
+    spec.variables
+        .iter()
+        .zip(x)
+        .map(|(v, u)| v.decode(*u))
+        .collect()
+}
+
+/// Evaluates the candidate at unit-cube coordinates `x` (see [`evaluate`]).
+pub fn evaluate_at(spec: &DesignSpec, x: &[f64], cache: &PassiveCache) -> Outcome {
+    evaluate(spec, &decode(spec, x), cache)
+}
+
+/// An outcome as exact text (every number as its bits) to carry between processes.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct OutcomeBits {
+    rejected: Option<String>,
+    per_run: Vec<u64>,
+    values: Vec<u64>,
+    steps: u64,
+}
+
+impl Outcome {
+    /// The outcome as JSON text, every number exact (its bits).
+    pub fn to_json(&self) -> String {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect();
+        serde_json::to_string(&OutcomeBits {
+            rejected: self.rejected.clone(),
+            per_run: bits(&self.per_run),
+            values: bits(&self.values),
+            steps: self.steps,
+        })
+        .unwrap_or_default()
+    }
+
+    /// The outcome [`Outcome::to_json`] wrote.
+    pub fn from_json(text: &str) -> Result<Outcome> {
+        let b: OutcomeBits = serde_json::from_str(text)
+            .map_err(|e| StudyError::bad("outcome", format!("not an evaluation's outcome: {e}")))?;
+        let f = |v: &[u64]| v.iter().map(|b| f64::from_bits(*b)).collect();
+        Ok(Outcome {
+            rejected: b.rejected,
+            per_run: f(&b.per_run),
+            values: f(&b.values),
+            steps: b.steps,
+        })
+    }
+}
+
 /// A finished search.
 #[derive(Clone, Debug)]
 pub struct DesignResult {
@@ -548,8 +637,18 @@ pub fn run(
     journal: &mut dyn Journal,
     progress: &dyn Progress,
 ) -> Result<DesignResult> {
+    run_with(spec, evaluations, journal, progress, &mut Local::default())
+}
+
+/// [`run`] with the candidates of each generation evaluated by `evaluator`.
+pub fn run_with(
+    spec: &DesignSpec,
+    evaluations: usize,
+    journal: &mut dyn Journal,
+    progress: &dyn Progress,
+    evaluator: &mut dyn Evaluator,
+) -> Result<DesignResult> {
     let discrete: Vec<bool> = spec.variables.iter().map(|v| v.is_discrete()).collect();
-    let cache = PassiveCache::default();
     let earlier: HashMap<usize, JournalEntry> = journal
         .earlier()
         .iter()
@@ -562,45 +661,49 @@ pub fn run(
     let mut batch = |xs: Vec<Vec<f64>>, generation: usize| -> Result<Vec<Candidate>> {
         let first = count;
         count += xs.len();
-        let done: Vec<(Candidate, bool)> = xs
-            .into_par_iter()
+        // Candidates of the journal are taken from it; the others are evaluated.
+        let mut outcomes: Vec<Option<Outcome>> = xs
+            .iter()
             .enumerate()
             .map(|(k, x)| {
-                let index = first + k;
                 let bits: Vec<u64> = x.iter().map(|v| v.to_bits()).collect();
-                let (outcome, was_resumed) = match earlier.get(&index) {
-                    Some(e) if e.x == bits => (e.outcome(), true),
-                    _ => {
-                        let values: Vec<Value> = spec
-                            .variables
-                            .iter()
-                            .zip(&x)
-                            .map(|(v, u)| v.decode(*u))
-                            .collect();
-                        (evaluate(spec, &values, &cache), false)
-                    }
-                };
-                progress.inc(1);
-                (candidate(spec, index, generation, x, outcome), was_resumed)
+                earlier
+                    .get(&(first + k))
+                    .filter(|e| e.x == bits)
+                    .map(JournalEntry::outcome)
             })
             .collect();
-        let fresh: Vec<JournalEntry> = done
-            .iter()
-            .filter(|(_, r)| !r)
-            .map(|(c, _)| JournalEntry::of(c))
-            .collect();
-        journal.append(&fresh)?;
-        Ok(done
+        let todo: Vec<usize> = (0..xs.len()).filter(|&k| outcomes[k].is_none()).collect();
+        resumed += xs.len() - todo.len();
+        progress.inc((xs.len() - todo.len()) as u64);
+        let fresh_x: Vec<Vec<f64>> = todo.iter().map(|&k| xs[k].clone()).collect();
+        let fresh = evaluator.evaluate(spec, &fresh_x, progress)?;
+        if fresh.len() != todo.len() {
+            return Err(StudyError::bad(
+                "evaluator",
+                format!(
+                    "gave {} outcomes for {} candidates",
+                    fresh.len(),
+                    todo.len()
+                ),
+            ));
+        }
+        for (&k, o) in todo.iter().zip(fresh) {
+            steps += o.steps;
+            outcomes[k] = Some(o);
+        }
+        let done: Vec<Candidate> = xs
             .into_iter()
-            .map(|(c, r)| {
-                if r {
-                    resumed += 1;
-                } else {
-                    steps += c.outcome.steps;
-                }
-                c
+            .zip(outcomes)
+            .enumerate()
+            .map(|(k, (x, o))| {
+                let o = o.expect("every outcome is filled");
+                candidate(spec, first + k, generation, x, o)
             })
-            .collect())
+            .collect();
+        let entries: Vec<JournalEntry> = todo.iter().map(|&k| JournalEntry::of(&done[k])).collect();
+        journal.append(&entries)?;
+        Ok(done)
     };
     let all = search::nsga2(
         discrete,
