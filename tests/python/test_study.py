@@ -277,3 +277,38 @@ def test_a_plausible_scenario_gives_no_warning():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         magdamp.check("paper")
+
+
+# --- the Dask example ------------------------------------------------------------------------
+
+def test_dask_design_equals_the_cli(design_run):
+    """examples/dask_design.py on a LocalCluster of two worker processes gives the CLI's
+    candidates.csv and pareto.csv cell for cell and design.json's answer."""
+    pytest.importorskip("dask.distributed")
+    import sys
+
+    sys.path.insert(0, str(REPO / "examples"))
+    import dask_design
+    from dask.distributed import Client, LocalCluster
+
+    study, out = design_run
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with Client(cluster) as client:
+            result = dask_design.design_on_dask(client, study)
+    mine = out.parent / "dask"
+    dask_design.write(result, magdamp.Design(study).header, mine)
+    def value(cell: str):
+        try:
+            return float(cell)  # Python and Rust spell some floats differently (1e-05, 1e-5)
+        except ValueError:
+            return cell
+
+    for name in ["candidates.csv", "pareto.csv"]:
+        with open(out / name, newline="") as a, open(mine / name, newline="") as b:
+            want, got = list(csv.reader(a)), list(csv.reader(b))
+        assert want[0] == got[0] and len(want) == len(got) > 1, name
+        for r, (x, y) in enumerate(zip(want[1:], got[1:])):
+            assert [value(c) for c in x] == [value(c) for c in y], (name, r)
+    report = json.loads((out / "design.json").read_text())
+    for key, value in json.loads((mine / "design.json").read_text()).items():
+        assert report[key] == value, key
