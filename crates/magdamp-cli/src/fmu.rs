@@ -119,7 +119,17 @@ fn check_library(path: &Path) -> Result<()> {
         key: "--library",
         reason,
     };
-    let library = unsafe { libloading::Library::new(path) }.map_err(|e| {
+    if !path.is_file() {
+        return Err(bad(format!("{} is not a file", path.display())).into());
+    }
+    // A bare file name would make the loader search the system's library folders instead of
+    // opening the file named: load it by a path.
+    let by_path = if path.is_absolute() {
+        path.to_path_buf()
+    } else {
+        Path::new(".").join(path)
+    };
+    let library = unsafe { libloading::Library::new(&by_path) }.map_err(|e| {
         // libloading keeps the loader's own reason (dlerror) as the error's source.
         let reason = std::error::Error::source(&e).map_or(e.to_string(), |s| s.to_string());
         bad(format!(

@@ -14,8 +14,9 @@ use magdamp_study::{compare, ensemble};
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// The most seeds one `compare --seeds` runs (each seed is two runs).
-pub const MAX_SEEDS: u64 = 100_000;
+/// The most seeds one `compare --seeds` runs (each seed is two runs): the bound of every
+/// command's `--seeds`.
+use crate::MAX_SEEDS;
 
 /// `mean ± half-width` of the 95 % interval, scaled.
 fn pm(m: &MeanCi, scale: f64, digits: usize) -> String {

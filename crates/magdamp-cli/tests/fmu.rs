@@ -120,6 +120,27 @@ fn a_library_that_is_no_fmu_binary_is_refused() {
         "{stderr}"
     );
     assert!(!out.exists());
+    // The same file by a bare relative name: the file itself is read (not a search of the
+    // system's library folders that ends in "No such file").
+    let assert = magdamp()
+        .current_dir(dir.path())
+        .args([
+            "fmu",
+            "paper",
+            "--kind",
+            "damper",
+            "--out",
+            "x.fmu",
+            "--library",
+            "s.toml",
+        ])
+        .assert()
+        .code(2);
+    let stderr = String::from_utf8_lossy(&assert.get_output().stderr).to_string();
+    assert!(
+        stderr.contains("not a shared library") && !stderr.contains("No such file"),
+        "{stderr}"
+    );
     // A shared library without the fmi2 functions: the system's libm.
     let other = [
         "/lib/x86_64-linux-gnu/libm.so.6",

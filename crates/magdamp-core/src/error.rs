@@ -88,6 +88,13 @@ pub enum ModelError {
         /// The variable that went non-finite.
         variable: &'static str,
     },
+    /// The run's states stayed finite but a metric did not: its values are too large to square
+    /// (a road in metres meant in millimetres, say). A failed run, never "RMS inf".
+    #[error("the run's metrics are not finite: {metric} overflowed (the values are too large to square; is a length meant in mm given in m?)")]
+    NonFiniteMetric {
+        /// The metric that is not finite.
+        metric: &'static str,
+    },
 }
 
 /// Result with a [`ModelError`].

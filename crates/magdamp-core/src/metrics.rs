@@ -96,10 +96,10 @@ impl Summary {
         };
         let w = &self.whole;
         let whole = [
-            ("the body displacement's statistics", &w.body_disp_m),
-            ("the body acceleration's statistics", &w.body_acc_m_s2),
-            ("the suspension deflection's statistics", &w.deflection_m),
-            ("the dynamic tyre force's statistics", &w.tire_force_n),
+            ("the body displacement's RMS or range", &w.body_disp_m),
+            ("the body acceleration's RMS or range", &w.body_acc_m_s2),
+            ("the suspension deflection's RMS or range", &w.deflection_m),
+            ("the dynamic tyre force's RMS or range", &w.tire_force_n),
         ];
         if let Some((name, _)) = whole.iter().find(|(_, s)| !finite(s)) {
             return Some(name);
@@ -111,7 +111,7 @@ impl Summary {
             .iter()
             .all(|w| window(&w.body_disp_m) && window(&w.body_acc_m_s2))
         {
-            return Some("a window's statistics");
+            return Some("a window's RMS or range");
         }
         if !(self.power_w.mean_electrical.is_finite() && self.power_w.mean_coil_loss.is_finite()) {
             return Some("the mean power");
@@ -129,10 +129,7 @@ impl Summary {
     pub fn checked(self) -> crate::Result<Summary> {
         match self.non_finite() {
             None => Ok(self),
-            Some(variable) => Err(crate::ModelError::NonFinite {
-                time_s: self.duration_s,
-                variable,
-            }),
+            Some(metric) => Err(crate::ModelError::NonFiniteMetric { metric }),
         }
     }
 }

@@ -67,7 +67,7 @@ impl Classify for BadInput {
 impl Classify for ModelError {
     fn fault(&self) -> Fault {
         match self {
-            ModelError::NonFinite { .. } => Fault::Failed,
+            ModelError::NonFinite { .. } | ModelError::NonFiniteMetric { .. } => Fault::Failed,
             _ => Fault::BadInput,
         }
     }
