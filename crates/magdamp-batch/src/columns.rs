@@ -92,9 +92,86 @@ pub fn metric_names() -> &'static [String] {
     })
 }
 
+/// The metrics of a summary in the order the flattening gives them (the column order above),
+/// read from the fields directly: what [`metrics`] gives through JSON, without building it. Used
+/// only while [`metric_names`] is exactly this list (a test checks both agree).
+fn direct_metrics(summary: &Summary) -> [Option<f64>; DIRECT.len()] {
+    // JSON writes a non-finite number as null.
+    let v = |x: f64| Some(x).filter(|x| x.is_finite());
+    let w = &summary.whole;
+    let stats = |s: &magdamp_core::metrics::Stats| [s.rms, s.peak, s.trough, s.peak_to_valley];
+    let [a, b, c, d] = [
+        stats(&w.body_disp_m),
+        stats(&w.body_acc_m_s2),
+        stats(&w.deflection_m),
+        stats(&w.tire_force_n),
+    ];
+    let comfort = summary.comfort.as_ref();
+    [
+        v(a[0]),
+        v(a[1]),
+        v(a[2]),
+        v(a[3]),
+        v(b[0]),
+        v(b[1]),
+        v(b[2]),
+        v(b[3]),
+        v(c[0]),
+        v(c[1]),
+        v(c[2]),
+        v(c[3]),
+        v(d[0]),
+        v(d[1]),
+        v(d[2]),
+        v(d[3]),
+        v(summary.power_w.mean_electrical),
+        v(summary.power_w.mean_coil_loss),
+        comfort.and_then(|c| v(c.wk_rms_m_s2)),
+        comfort.and_then(|c| v(c.vdv_m_s1_75)),
+    ]
+}
+
+/// The columns [`direct_metrics`] fills, in order.
+const DIRECT: [&str; 20] = [
+    "body_disp_m.rms",
+    "body_disp_m.peak",
+    "body_disp_m.trough",
+    "body_disp_m.peak_to_valley",
+    "body_acc_m_s2.rms",
+    "body_acc_m_s2.peak",
+    "body_acc_m_s2.trough",
+    "body_acc_m_s2.peak_to_valley",
+    "deflection_m.rms",
+    "deflection_m.peak",
+    "deflection_m.trough",
+    "deflection_m.peak_to_valley",
+    "tire_force_n.rms",
+    "tire_force_n.peak",
+    "tire_force_n.trough",
+    "tire_force_n.peak_to_valley",
+    "power_w.mean_electrical",
+    "power_w.mean_coil_loss",
+    "comfort.wk_rms_m_s2",
+    "comfort.vdv_m_s1_75",
+];
+
+/// Whether the metric columns are exactly [`DIRECT`] (the summary has gained no block).
+fn direct_applies() -> bool {
+    static SAME: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *SAME.get_or_init(|| metric_names().iter().map(String::as_str).eq(DIRECT))
+}
+
 /// The metric values of a summary in the order of [`metric_names`] (a metric the summary lacks
 /// is `None`).
 pub fn metric_values(summary: &Summary) -> Vec<Option<f64>> {
+    if direct_applies() {
+        return direct_metrics(summary).to_vec();
+    }
+    json_metric_values(summary)
+}
+
+/// [`metric_values`] through the JSON form of the summary.
+fn json_metric_values(summary: &Summary) -> Vec<Option<f64>> {
     let found = metrics(summary);
     let names = metric_names();
     if found.len() == names.len() && found.iter().zip(names).all(|((k, _), n)| k == n) {
@@ -131,4 +208,45 @@ pub fn axis_cell(kind: ColumnKind, value: &toml::Value) -> String {
 /// One error message on one line (rows are lines: a torn last line can be cut off on resume).
 pub fn one_line(message: &str) -> String {
     message.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use magdamp_core::{simulate, Scenario};
+
+    fn paper(duration: f64, output_step: f64) -> Scenario {
+        let mut s = magdamp_scenario::load("paper").expect("the paper preset");
+        s.simulation.duration = duration;
+        s.simulation.output_step = output_step;
+        s
+    }
+
+    /// The direct reading of the metrics is the JSON flattening, bit for bit, with and without
+    /// the comfort block, and with non-finite values (null in JSON).
+    #[test]
+    fn direct_metrics_equal_the_json_flattening() {
+        assert!(
+            direct_applies(),
+            "metric columns changed: {:?}",
+            metric_names()
+        );
+        let with = simulate(&paper(1.0, 1e-3), &mut ()).unwrap();
+        let without = simulate(&paper(1.0, 0.02), &mut ()).unwrap();
+        assert!(with.comfort.is_some() && without.comfort.is_none());
+        let mut odd = with.clone();
+        odd.whole.body_acc_m_s2.rms = f64::NAN;
+        odd.power_w.mean_electrical = f64::INFINITY;
+        for s in [with, without, odd] {
+            let direct: Vec<Option<u64>> = metric_values(&s)
+                .iter()
+                .map(|v| v.map(f64::to_bits))
+                .collect();
+            let json: Vec<Option<u64>> = json_metric_values(&s)
+                .iter()
+                .map(|v| v.map(f64::to_bits))
+                .collect();
+            assert_eq!(direct, json);
+        }
+    }
 }

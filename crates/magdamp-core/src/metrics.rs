@@ -199,6 +199,9 @@ pub struct MetricsAccumulator {
     duration: f64,
     rows_per_window: u64,
     row: u64,
+    /// The window the next row goes to, and the rows it holds so far.
+    window: u64,
+    window_row: u64,
     power: f64,
     loss: f64,
     resistance: f64,
@@ -220,6 +223,8 @@ impl MetricsAccumulator {
             duration,
             rows_per_window,
             row: 0,
+            window: 0,
+            window_row: 0,
             power: 0.0,
             loss: 0.0,
             resistance,
@@ -230,23 +235,51 @@ impl MetricsAccumulator {
     /// Adds the next recorded row (rows come in time order).
     #[inline]
     pub fn add(&mut self, r: &Row) {
-        self.whole[0].add(r.body_disp_m);
-        self.whole[1].add(r.body_acc_m_s2);
-        self.whole[2].add(r.deflection_m);
-        self.whole[3].add(r.tire_force_n);
-        // Half-open windows; the last one is closed so the final row belongs to it.
-        let w = (self.row / self.rows_per_window).min(self.window_count - 1) as usize;
+        self.add_values(
+            r.body_disp_m,
+            r.body_acc_m_s2,
+            r.deflection_m,
+            r.tire_force_n,
+            r.coil_voltage_v,
+            r.coil_current_a,
+        );
+    }
+
+    /// Adds the next recorded row given by the values the metrics read: body displacement (m),
+    /// body acceleration (m/s²), deflection (m), tyre force (N), coil voltage (V) and current (A).
+    #[inline]
+    pub fn add_values(
+        &mut self,
+        body_disp: f64,
+        body_acc: f64,
+        deflection: f64,
+        tire_force: f64,
+        voltage: f64,
+        current: f64,
+    ) {
+        self.whole[0].add(body_disp);
+        self.whole[1].add(body_acc);
+        self.whole[2].add(deflection);
+        self.whole[3].add(tire_force);
+        // Half-open windows; the last one is closed so the final row belongs to it:
+        // window `min(row / rows_per_window, window_count − 1)`, counted rather than divided.
+        if self.window_row == self.rows_per_window && self.window + 1 < self.window_count {
+            self.window += 1;
+            self.window_row = 0;
+        }
+        let w = self.window as usize;
         if w == self.windows.len() {
             self.windows.push(Default::default());
         }
-        self.windows[w][0].add(r.body_disp_m);
-        self.windows[w][1].add(r.body_acc_m_s2);
-        self.power += r.coil_voltage_v * r.coil_current_a;
-        self.loss += r.coil_current_a * r.coil_current_a * self.resistance;
+        self.windows[w][0].add(body_disp);
+        self.windows[w][1].add(body_acc);
+        self.power += voltage * current;
+        self.loss += current * current * self.resistance;
         if let Some(c) = &mut self.comfort {
-            c.add(r.body_acc_m_s2);
+            c.add(body_acc);
         }
         self.row += 1;
+        self.window_row += 1;
     }
 
     /// The summary so far.

@@ -233,6 +233,19 @@ pub struct Evaluation {
     pub current_rate: f64,
 }
 
+/// The stepping kernels of [`Plant::kernel`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    /// Current mode without lag: four mechanical states, the current is the command.
+    Current,
+    /// Current mode with a driver lag: the current is a fifth state.
+    CurrentLag,
+    /// Voltage mode: the current is a fifth state.
+    Voltage,
+    /// Force mode: four mechanical states.
+    Force,
+}
+
 /// The quarter car folded into the constants the stepper needs. Built by [`QuarterCar::plant`].
 #[derive(Clone, Debug)]
 pub struct Plant {
@@ -373,12 +386,36 @@ impl Plant {
 
     /// Advances `state` by one RK4 step of `h` seconds (MODEL.md §9): the road is linearly
     /// interpolated between `input.road_start` and `input.road_end`, the command held.
+    ///
+    /// The coil current is a state only in voltage mode and in current mode with a driver lag;
+    /// otherwise its rate is 0 in every stage and the step integrates the four mechanical states
+    /// alone (the current's update would add `h/6 · 0`: the same numbers).
     #[inline]
     pub fn step(&self, state: &mut State, input: &StepInput, h: f64) {
+        self.step_as(self.kernel(), state, input, h)
+    }
+
+    /// Which stepping kernel this plant takes: the driver mode, and in current mode whether the
+    /// current is a state (a driver lag). A loop that matches on it once and calls
+    /// [`Plant::step_as`] inside each arm gets each kernel compiled on its own.
+    #[inline]
+    pub fn kernel(&self) -> Kernel {
         match self.mode {
-            DriveMode::Current => self.step_in(DriveMode::Current, state, input, h),
-            DriveMode::Voltage => self.step_in(DriveMode::Voltage, state, input, h),
-            DriveMode::Force => self.step_in(DriveMode::Force, state, input, h),
+            DriveMode::Current if self.inv_current_lag > 0.0 => Kernel::CurrentLag,
+            DriveMode::Current => Kernel::Current,
+            DriveMode::Voltage => Kernel::Voltage,
+            DriveMode::Force => Kernel::Force,
+        }
+    }
+
+    /// [`Plant::step`] with the kernel given: `kernel` must be [`Plant::kernel`].
+    #[inline(always)]
+    pub fn step_as(&self, kernel: Kernel, state: &mut State, input: &StepInput, h: f64) {
+        match kernel {
+            Kernel::CurrentLag => self.step_in(DriveMode::Current, state, input, h),
+            Kernel::Current => self.step_mechanical(DriveMode::Current, state, input, h),
+            Kernel::Voltage => self.step_in(DriveMode::Voltage, state, input, h),
+            Kernel::Force => self.step_mechanical(DriveMode::Force, state, input, h),
         }
     }
 
@@ -394,6 +431,29 @@ impl Plant {
         };
         rk4_step(&mut y, h, &rates);
         *state = State::from_array(y);
+    }
+
+    /// [`Plant::step`] without a current state: current mode without lag, and force mode.
+    #[inline(always)]
+    fn step_mechanical(&self, mode: DriveMode, state: &mut State, input: &StepInput, h: f64) {
+        let mut y = [
+            state.body_disp,
+            state.wheel_disp,
+            state.body_vel,
+            state.wheel_vel,
+        ];
+        let rates = StepRates {
+            plant: self,
+            mode,
+            road_start: input.road_start,
+            road_delta: input.road_end - input.road_start,
+            held: self.held(mode, input.command),
+        };
+        rk4_step(&mut y, h, &rates);
+        state.body_disp = y[0];
+        state.wheel_disp = y[1];
+        state.body_vel = y[2];
+        state.wheel_vel = y[3];
     }
 }
 
@@ -412,5 +472,16 @@ impl Rates<5> for StepRates<'_> {
         let road = self.road_start + tau * self.road_delta;
         let e = self.plant.evaluate_array(self.mode, y, road, self.held);
         [y[2], y[3], e.body_acc, e.wheel_acc, e.current_rate]
+    }
+}
+
+/// The mechanical states alone, for modes whose current is not a state (its rate is 0).
+impl Rates<4> for StepRates<'_> {
+    #[inline(always)]
+    fn rates(&self, tau: f64, y: &[f64; 4]) -> [f64; 4] {
+        let road = self.road_start + tau * self.road_delta;
+        let full = [y[0], y[1], y[2], y[3], 0.0];
+        let e = self.plant.evaluate_array(self.mode, &full, road, self.held);
+        [y[2], y[3], e.body_acc, e.wheel_acc]
     }
 }

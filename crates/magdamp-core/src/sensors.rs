@@ -92,10 +92,13 @@ pub struct Measurement {
 #[derive(Clone, Debug)]
 pub struct Sensors {
     config: SensorConfig,
-    period: f64,
     rng: ChaCha8Rng,
     delay: VecDeque<[f64; 4]>,
     previous: Option<Measurement>,
+    /// `T_f + T_c` and `T_f / (T_f + T_c)` of the velocity filter.
+    denom: f64,
+    keep: f64,
+    velocities: bool,
 }
 
 impl Sensors {
@@ -105,13 +108,23 @@ impl Sensors {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(1);
         let delay = VecDeque::with_capacity(config.latency_ticks + 1);
+        let denom = config.velocity_filter + period;
+        let keep = config.velocity_filter / denom;
         Sensors {
             config,
-            period,
             rng,
             delay,
             previous: None,
+            denom,
+            keep,
+            velocities: true,
         }
+    }
+
+    /// Whether to estimate the velocities (`body_vel`, `deflection_rate`; on by default). A loop
+    /// whose controller reads neither turns them off and gets 0 for both.
+    pub fn estimate_velocities(&mut self, on: bool) {
+        self.velocities = on;
     }
 
     fn read(&mut self, value: f64, noise: f64, quantum: f64) -> f64 {
@@ -140,25 +153,28 @@ impl Sensors {
             self.read(truth.road, n, q),
             self.read(truth.body_acc, na, qa),
         ];
-        if self.delay.is_empty() {
-            // During the first `latency` ticks the controller sees the first sample.
-            self.delay
-                .extend(std::iter::repeat_n(sample, self.config.latency_ticks));
-        }
-        self.delay.push_back(sample);
-        let [body_disp, wheel_disp, road, body_acc] = self.delay.pop_front().unwrap_or(sample);
+        let [body_disp, wheel_disp, road, body_acc] = if self.config.latency_ticks == 0 {
+            sample
+        } else {
+            if self.delay.is_empty() {
+                // During the first `latency` ticks the controller sees the first sample.
+                self.delay
+                    .extend(std::iter::repeat_n(sample, self.config.latency_ticks));
+            }
+            self.delay.push_back(sample);
+            self.delay.pop_front().unwrap_or(sample)
+        };
         let deflection = body_disp - wheel_disp;
 
         let (body_vel, deflection_rate) = match self.previous {
-            None => (0.0, 0.0),
-            Some(p) => {
-                let denom = self.config.velocity_filter + self.period;
-                let keep = self.config.velocity_filter / denom;
+            Some(p) if self.velocities => {
+                let (denom, keep) = (self.denom, self.keep);
                 (
                     keep * p.body_vel + (body_disp - p.body_disp) / denom,
                     keep * p.deflection_rate + (deflection - p.deflection) / denom,
                 )
             }
+            _ => (0.0, 0.0),
         };
         let m = Measurement {
             time: truth.time,

@@ -260,10 +260,20 @@ impl Row {
 pub trait Observer {
     /// Called for every recorded row, in time order.
     fn observe(&mut self, _row: &Row) {}
+
+    /// Whether [`Observer::observe`] wants the rows at all; `false` lets a metrics-only run skip
+    /// building them (the metrics are the same).
+    fn wants_rows(&self) -> bool {
+        true
+    }
 }
 
 /// Records nothing.
-impl Observer for () {}
+impl Observer for () {
+    fn wants_rows(&self) -> bool {
+        false
+    }
+}
 
 /// Stores every row in memory.
 #[derive(Clone, Debug, Default)]
@@ -291,6 +301,8 @@ pub struct Simulation {
     to_output: usize,
     command: f64,
     wanted: f64,
+    /// Whether the controller reads the body acceleration (the tick's truth then needs it).
+    reads_acceleration: bool,
     name: String,
     seed: u64,
 }
@@ -307,9 +319,14 @@ impl Simulation {
         scenario
             .controller
             .check_measurements(&Measured::ALL, "the simulation")?;
+        let (_, reads) = scenario.controller.reads();
+        let mut sensors = Sensors::new(scenario.sensors.clone(), scenario.control_period, s.seed);
+        sensors.estimate_velocities(
+            reads.contains(&Measured::BodyVelocity) || reads.contains(&Measured::DeflectionRate),
+        );
         Ok(Simulation {
             stepper: Stepper::new(qc.plant(), road, s.step),
-            sensors: Sensors::new(scenario.sensors.clone(), scenario.control_period, s.seed),
+            sensors,
             controller: scenario.controller.build_for(scenario.control_period, qc)?,
             metrics: MetricsAccumulator::new(
                 s.duration,
@@ -322,6 +339,7 @@ impl Simulation {
             to_output: 0,
             command: 0.0,
             wanted: 0.0,
+            reads_acceleration: reads.contains(&Measured::BodyAcceleration),
             name: scenario.name.clone(),
             seed: s.seed,
         })
@@ -353,15 +371,7 @@ impl Simulation {
         let last = self.finished();
         if !last && self.to_control == 0 {
             self.to_control = self.timing.per_control;
-            let m: Measurement = self.sensors.measure(&self.stepper.truth(self.command));
-            self.command = self.controller.update(&m);
-            self.wanted = self.controller.wanted_force().unwrap_or(0.0);
-            if !self.command.is_finite() {
-                return Err(ModelError::NonFinite {
-                    time_s: self.time(),
-                    variable: "controller command",
-                });
-            }
+            self.tick()?;
         }
         let row = (self.to_output == 0).then(|| {
             self.to_output = self.timing.per_output;
@@ -378,12 +388,62 @@ impl Simulation {
         Ok(row)
     }
 
+    /// The control tick due now: measure, update the controller, hold its command.
+    #[inline]
+    fn tick(&mut self) -> Result<()> {
+        let truth = if self.reads_acceleration {
+            self.stepper.truth(self.command)
+        } else {
+            // No controller reads the body acceleration: skip the evaluation it needs (the
+            // sensor's noise draws do not depend on the value read).
+            self.stepper.truth_without_acceleration()
+        };
+        let m: Measurement = self.sensors.measure(&truth);
+        self.command = self.controller.update(&m);
+        self.wanted = self.controller.wanted_force().unwrap_or(0.0);
+        if !self.command.is_finite() {
+            return Err(ModelError::NonFinite {
+                time_s: self.time(),
+                variable: "controller command",
+            });
+        }
+        Ok(())
+    }
+
     /// Runs to the end, passing each recorded row to `observer`, and returns the summary.
+    ///
+    /// The same sequence as calling [`Simulation::advance`] until the end, as nested loops:
+    /// between two events (a control tick or a recorded row) the steps run in a tight loop.
     pub fn run(mut self, observer: &mut impl Observer) -> Result<Summary> {
-        for _ in 0..=self.timing.steps {
-            if let Some(row) = self.advance()? {
-                observer.observe(&row);
+        let steps = self.timing.steps;
+        let rows = observer.wants_rows();
+        loop {
+            let k = self.stepper.steps() as usize;
+            let last = k >= steps;
+            if !last && self.to_control == 0 {
+                self.to_control = self.timing.per_control;
+                self.tick()?;
             }
+            if self.to_output == 0 {
+                self.to_output = self.timing.per_output;
+                if rows {
+                    let row = self.stepper.row(self.command, self.wanted);
+                    self.metrics.add(&row);
+                    observer.observe(&row);
+                } else {
+                    self.stepper.add_metrics(self.command, &mut self.metrics);
+                }
+            }
+            self.to_control = self.to_control.wrapping_sub(1);
+            self.to_output = self.to_output.wrapping_sub(1);
+            if last {
+                break;
+            }
+            // Steps k + 1 ..= k + quiet hold no event (and stay short of the last, `steps`).
+            let quiet = self.to_control.min(self.to_output).min(steps - 1 - k);
+            self.stepper.step_n(self.command, quiet + 1)?;
+            self.to_control = self.to_control.wrapping_sub(quiet);
+            self.to_output = self.to_output.wrapping_sub(quiet);
         }
         self.summary().checked()
     }

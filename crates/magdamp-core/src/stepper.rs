@@ -3,7 +3,8 @@
 //! FMU all advance the quarter car through [`Stepper::step`], so a step means the same everywhere.
 
 use crate::error::{ModelError, Result};
-use crate::quarter_car::{Evaluation, Plant, State, StepInput};
+use crate::metrics::MetricsAccumulator;
+use crate::quarter_car::{Evaluation, Kernel, Plant, State, StepInput};
 use crate::road::Excitation;
 use crate::sensors::Truth;
 use crate::sim::Row;
@@ -55,6 +56,40 @@ impl<R: Excitation> Stepper<R> {
                 variable,
             }),
         }
+    }
+
+    /// `n` steps with `command` held: [`Stepper::step`] `n` times, with the plant's kernel chosen
+    /// once rather than at every step. Stops at the first step whose state is not finite.
+    #[inline]
+    pub fn step_n(&mut self, command: f64, n: usize) -> Result<()> {
+        match self.plant.kernel() {
+            Kernel::Current => self.step_n_as(Kernel::Current, command, n),
+            Kernel::CurrentLag => self.step_n_as(Kernel::CurrentLag, command, n),
+            Kernel::Voltage => self.step_n_as(Kernel::Voltage, command, n),
+            Kernel::Force => self.step_n_as(Kernel::Force, command, n),
+        }
+    }
+
+    #[inline(always)]
+    fn step_n_as(&mut self, kernel: Kernel, command: f64, n: usize) -> Result<()> {
+        for _ in 0..n {
+            let road_next = self.road.next_sample();
+            let input = StepInput {
+                road_start: self.road_now,
+                road_end: road_next,
+                command,
+            };
+            self.plant.step_as(kernel, &mut self.state, &input, self.h);
+            self.road_now = road_next;
+            self.k += 1;
+            if let Some(variable) = self.state.non_finite() {
+                return Err(ModelError::NonFinite {
+                    time_s: self.time(),
+                    variable,
+                });
+            }
+        }
+        Ok(())
     }
 
     /// Starts a new stretch of road from its first sample, stepped in steps of `h`, keeping the
@@ -121,6 +156,34 @@ impl<R> Stepper<R> {
             command,
             wanted,
         )
+    }
+
+    /// Adds the metrics of the row now (with `command` held) to `metrics`, without building the
+    /// whole row: the same numbers [`MetricsAccumulator::add`] takes from [`Stepper::row`].
+    #[inline]
+    pub fn add_metrics(&self, command: f64, metrics: &mut MetricsAccumulator) {
+        let e = self.evaluate(command);
+        let s = &self.state;
+        metrics.add_values(
+            s.body_disp,
+            e.body_acc,
+            s.body_disp - s.wheel_disp,
+            e.tire_force,
+            e.coil_voltage,
+            e.coil_current,
+        );
+    }
+
+    /// What ideal sensors see now, but for the body acceleration (0): for controllers that do
+    /// not read it.
+    pub fn truth_without_acceleration(&self) -> Truth {
+        Truth {
+            time: self.time(),
+            body_disp: self.state.body_disp,
+            wheel_disp: self.state.wheel_disp,
+            road: self.road_now,
+            body_acc: 0.0,
+        }
     }
 
     /// What ideal sensors see now with `command` held.
