@@ -135,6 +135,9 @@ pub fn max_threads() -> usize {
     THREADS_PER_CORE * std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
+/// The most runs a worker takes at once.
+const CHUNK: u64 = 16;
+
 /// A thread pool of `threads` threads (0: `RAYON_NUM_THREADS`, else one per core).
 pub fn pool(threads: usize) -> Result<rayon::ThreadPool> {
     let most = max_threads();
@@ -172,7 +175,11 @@ pub fn execute(
     let next = AtomicU64::new(start);
     let stop = AtomicBool::new(false);
     let workers = pool.current_num_threads().max(1);
-    let (tx, rx) = mpsc::sync_channel::<(u64, RunResult)>(4096);
+    // Workers take runs in chunks and hand each chunk over at once: one counter update and one
+    // channel message per chunk rather than per run. Chunks stay small next to the runs each
+    // worker takes, so the reorder buffer stays small too.
+    let chunk = ((end - start) / (workers as u64 * 64)).clamp(1, CHUNK);
+    let (tx, rx) = mpsc::sync_channel::<(u64, Vec<RunResult>)>(256);
     pool.in_place_scope(|scope| {
         for _ in 0..workers {
             let tx = tx.clone();
@@ -180,12 +187,14 @@ pub fn execute(
             scope.spawn(move |_| {
                 let mut cache = ScenarioCache::default();
                 while !stop.load(Ordering::Relaxed) {
-                    let pos = next.fetch_add(1, Ordering::Relaxed);
-                    if pos >= end {
+                    let first = next.fetch_add(chunk, Ordering::Relaxed);
+                    if first >= end {
                         break;
                     }
-                    let result = run_one(plan, plan.run_id(shard.run(pos)), &mut cache);
-                    if tx.send((pos, result)).is_err() {
+                    let results = (first..(first + chunk).min(end))
+                        .map(|pos| run_one(plan, plan.run_id(shard.run(pos)), &mut cache))
+                        .collect();
+                    if tx.send((first, results)).is_err() {
                         break;
                     }
                 }
@@ -195,18 +204,20 @@ pub fn execute(
         let mut pending = BTreeMap::new();
         let mut expected = start;
         let mut failure = None;
-        for (pos, result) in rx.iter() {
+        for (first, results) in rx.iter() {
             if failure.is_some() {
                 continue;
             }
-            pending.insert(pos, result);
-            while let Some(r) = pending.remove(&expected) {
-                if let Err(e) = sink(expected, r) {
-                    stop.store(true, Ordering::Relaxed);
-                    failure = Some(e);
-                    break;
+            pending.insert(first, results);
+            'chunks: while let Some(results) = pending.remove(&expected) {
+                for r in results {
+                    if let Err(e) = sink(expected, r) {
+                        stop.store(true, Ordering::Relaxed);
+                        failure = Some(e);
+                        break 'chunks;
+                    }
+                    expected += 1;
                 }
-                expected += 1;
             }
         }
         match failure {

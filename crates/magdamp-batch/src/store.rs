@@ -251,6 +251,9 @@ fn finish(files: &SweepFiles, manifest: &Manifest) -> Result<bool> {
     Ok(false)
 }
 
+/// Rows of `runs.csv` written out together.
+const FLUSH_ROWS: u64 = 16;
+
 /// Runs `plan` (its `options.shard`) into `dir`. Every grid point is read first; a sweep file
 /// the scenario format rejects fails here and nothing is written.
 pub fn run_sweep(
@@ -319,14 +322,17 @@ pub fn run_sweep(
         .from_writer(file);
     let mut errors = 0u64;
     let started = Instant::now();
-    execute(plan, shard, done, &pool, |_, result| {
+    execute(plan, shard, done, &pool, |pos, result| {
         let failed = result.outcome.is_err();
         errors += u64::from(failed);
-        // Each row goes out whole and at once: a kill leaves at most a torn last line.
+        // Rows go out whole, a few at once: a kill leaves at most a torn last line (and the
+        // rows not yet written run again on resume).
         writer
             .write_record(result.record(plan))
-            .and_then(|_| writer.flush().map_err(csv::Error::from))
             .map_err(|e| io_error(&files.csv, e))?;
+        if (pos + 1) % FLUSH_ROWS == 0 || pos + 1 == runs {
+            writer.flush().map_err(|e| io_error(&files.csv, e))?;
+        }
         progress.advance(failed);
         Ok(())
     })?;

@@ -85,6 +85,27 @@ fn parse_table(text: &str, origin: &str) -> Result<Table> {
     })
 }
 
+/// The table of preset `p`, parsed once per process (a sweep reads thousands of variants of one
+/// preset).
+fn preset_table(p: &Preset) -> Result<Table> {
+    static TABLES: std::sync::OnceLock<Vec<Option<Table>>> = std::sync::OnceLock::new();
+    let tables = TABLES.get_or_init(|| {
+        PRESETS
+            .iter()
+            .map(|p| p.toml.parse::<Table>().ok())
+            .collect()
+    });
+    let parsed = PRESETS
+        .iter()
+        .position(|q| q.name == p.name)
+        .and_then(|i| tables[i].clone());
+    match parsed {
+        Some(table) => Ok(table),
+        // Not parsed (an embedded preset always parses): say why.
+        None => parse_table(p.toml, p.name),
+    }
+}
+
 /// Overlays `top` on `base`. A section whose `kind` changes is replaced whole (its old keys
 /// belong to the old kind); giving `[damper.orifice]` drops an inherited `damper.quadratic` and
 /// the other way round.
@@ -156,7 +177,7 @@ fn with_preset(top: Table) -> Result<Table> {
                 key: "preset".into(),
                 reason: format!("no preset \"{name}\" (presets: {})", preset_names()),
             })?;
-            let mut base = parse_table(p.toml, p.name)?;
+            let mut base = preset_table(p)?;
             hardware::drop_replaced(&mut base, &top);
             merge(&mut base, &top);
             Ok(base)
