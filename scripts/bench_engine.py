@@ -20,8 +20,10 @@ are printed:
 3. ``magdamp run`` of the case with rows every 10 ms and every 1 ms: CPU time (user + system) of the
    whole process per step;
 4. ``magdamp sweep`` of ``--runs`` 10-s variants of the case (``controller.kp`` axis) on one thread:
-   CPU time of the whole process per run-step, against the C loop's; and the run-phase
-   throughput (runs per second of wall time, as the command reports it) on two threads over one;
+   CPU time of the whole process per run-step, against the C loop's; the run-phase throughput
+   (runs per second of wall time, as the command reports it) on two threads over one; and the
+   CPU time of the two-thread sweep over the one-thread sweep's (1.00: the second thread adds no
+   work, so its wall-time gain is bounded only by the cores other work leaves free);
 5. 1000 runs of 10 s on all cores (wall time of the whole command);
 6. a 100 000-run sweep of 10-ms runs: wall time and peak memory (VmHWM of the magdamp process).
 
@@ -30,7 +32,7 @@ are printed:
     python3 scripts/bench_engine.py --no-build   # reuse the built binaries
 
 The machine this runs on may be shared: the figures are minima and medians of interleaved rounds
-and the load average is printed beside them.
+and `uptime` is printed at the start and the end. There is no SIMD batch engine; its row says so.
 """
 
 from __future__ import annotations
@@ -160,6 +162,12 @@ def timed_process(cmd: list[str], poll_memory: bool = False) -> dict:
     return {"wall": wall, "stdout": stdout, "rss_mb": hwm_kb / 1024.0}
 
 
+def uptime() -> str:
+    """`uptime` as it prints (the load average of the shared machine)."""
+    proc = subprocess.run(["uptime"], capture_output=True, text=True)
+    return proc.stdout.strip() if proc.returncode == 0 else f"load average {os.getloadavg()}"
+
+
 def child_cpu() -> float:
     r = resource.getrusage(resource.RUSAGE_CHILDREN)
     return r.ru_utime + r.ru_stime
@@ -212,6 +220,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.repeats < 1 or args.runs < 2:
         fail("--repeats must be >= 1 and --runs >= 2")
 
+    load_start = uptime()
     if args.no_build:
         engine_bin = find_engine_bench()
     else:
@@ -266,7 +275,8 @@ def main(argv: list[str] | None = None) -> int:
         spec_100k.write_text(sweep_spec(case_1ms.name, "10 ms", 1000, seeds=100))
 
         m: dict[str, list[float]] = {k: [] for k in (
-            "c", "engine", "run10", "run1", "one", "one_rate", "two_rate", "thousand", "big_wall", "big_rss")}
+            "c", "engine", "run10", "run1", "one", "one_rate", "two_rate", "two_cpu", "thousand", "big_wall",
+            "big_rss")}
         for rep in range(args.repeats):
             print(f"round {rep + 1}/{args.repeats} ...", flush=True)
             m["c"].append(cpu_per_step(c_loop))
@@ -278,6 +288,7 @@ def main(argv: list[str] | None = None) -> int:
             m["one_rate"].append(one["runs"] / one["run_s"])
             two = sweep(magdamp, spec_runs, work / "two", 2)
             m["two_rate"].append(two["runs"] / two["run_s"])
+            m["two_cpu"].append(two["cpu"] / one["cpu"])
             thousand = sweep(magdamp, spec_1000, work / "thousand", None)
             m["thousand"].append(thousand["wall"])
             big = sweep(magdamp, spec_100k, work / "big", None, memory=True)
@@ -305,10 +316,19 @@ def main(argv: list[str] | None = None) -> int:
     rows.append((f"sweep 1 thread ({args.runs} runs, CPU): C / sweep per step", f"{c_min / one_min:.2f}x",
                  f"{c_med / one_med:.2f}x", f"{one_min:.1f} / {one_med:.1f} ns/run-step",
                  ">= 4x", c_min / one_min >= 4))
+    # No SIMD batch engine is built: say so rather than leave the target out.
+    rows.append(("SIMD batch engine / C loop, per core", "-", "-", "not built (scalar lanes only)",
+                 ">= 4x", False))
     speedup = [t / o for o, t in zip(m["one_rate"], m["two_rate"])]
     s_max, s_med = max(speedup), statistics.median(speedup)
     rows.append(("two threads / one, run-phase throughput", f"{s_max:.2f}x", f"{s_med:.2f}x",
                  "best round / median round", ">= 1.8x", s_max >= 1.8))
+    # CPU time of the whole two-thread sweep over the one-thread sweep's: 1.00 means the second
+    # thread costs no extra work (no contention), so its wall-time speed-up is limited only by the
+    # cores other work leaves free.
+    c_lo, c_med2 = stats(m["two_cpu"])
+    rows.append(("two threads / one, CPU time of the same sweep", f"{c_lo:.2f}x", f"{c_med2:.2f}x",
+                 "1.00x: no extra work", "", c_lo <= 1.1))
     t_min, t_med = stats(m["thousand"])
     rows.append((f"1000 runs of 10 s, {threads_all} threads, wall", f"{t_min:.2f} s", f"{t_med:.2f} s",
                  "whole command", "< 1.5 s", t_min < 1.5))
@@ -319,7 +339,9 @@ def main(argv: list[str] | None = None) -> int:
     rows.append(("100 000 runs of 10 ms, peak memory (VmHWM)", f"{r_min:.1f} MB", f"{r_med:.1f} MB",
                  "", "< 200 MB", max(m["big_rss"]) < 200))
 
-    print(f"\nC loop: gcc {gcc_version} {' '.join(CFLAGS)}: {c_min:.1f} ns/step (min), "
+    print(f"\nuptime at the start: {load_start}")
+    print(f"uptime at the end:   {uptime()}")
+    print(f"C loop: gcc {gcc_version} {' '.join(CFLAGS)}: {c_min:.1f} ns/step (min), "
           f"{c_med:.1f} (median) over {args.repeats} rounds; {steps} steps a run")
     print(f"machine: {os.cpu_count()} cores; load average {os.getloadavg()[0]:.2f} at the end "
           "(other work on the machine disturbs the timings; the minimum is the least disturbed)")

@@ -419,17 +419,22 @@ impl Plant {
         }
     }
 
+    /// The equations of motion over the step of `input`.
     #[inline(always)]
-    fn step_in(&self, mode: DriveMode, state: &mut State, input: &StepInput, h: f64) {
-        let mut y = state.to_array();
-        let rates = StepRates {
+    fn rates(&self, mode: DriveMode, input: &StepInput) -> StepRates<'_> {
+        StepRates {
             plant: self,
             mode,
             road_start: input.road_start,
             road_delta: input.road_end - input.road_start,
             held: self.held(mode, input.command),
-        };
-        rk4_step(&mut y, h, &rates);
+        }
+    }
+
+    #[inline(always)]
+    fn step_in(&self, mode: DriveMode, state: &mut State, input: &StepInput, h: f64) {
+        let mut y = state.to_array();
+        rk4_step(&mut y, h, &self.rates(mode, input));
         *state = State::from_array(y);
     }
 
@@ -442,18 +447,13 @@ impl Plant {
             state.body_vel,
             state.wheel_vel,
         ];
-        let rates = StepRates {
-            plant: self,
-            mode,
-            road_start: input.road_start,
-            road_delta: input.road_end - input.road_start,
-            held: self.held(mode, input.command),
-        };
-        rk4_step(&mut y, h, &rates);
-        state.body_disp = y[0];
-        state.wheel_disp = y[1];
-        state.body_vel = y[2];
-        state.wheel_vel = y[3];
+        rk4_step(&mut y, h, &self.rates(mode, input));
+        [
+            state.body_disp,
+            state.wheel_disp,
+            state.body_vel,
+            state.wheel_vel,
+        ] = y;
     }
 }
 
