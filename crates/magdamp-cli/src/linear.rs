@@ -1,15 +1,15 @@
 //! `magdamp linear SCENARIO --out DIR`: the linearised plant (MODEL.md §4), passive and with the LQR
 //! loop closed: eigenvalues, natural frequencies, damping ratios, frequency responses (CSV and Bode
-//! plots) and the matrices (JSON) an independent tool can re-solve.
+//! plots) and the matrices (JSON) an independent tool can re-solve; and the scenario's own loop
+//! sampled at its control period (`crate::linear_loop`). The analysis is
+//! `magdamp_study::linear` and `magdamp_study::linear_loop`, shared with the Python package; this
+//! module parses the flags and writes the files and figures.
 
 use anyhow::{Context, Result};
-use magdamp_core::control::lqr::{self, closed_loop, LqrDesign};
-use magdamp_core::control::LqrConfig;
-use magdamp_core::linear::{Complex, StationaryRms};
-use magdamp_core::{ControllerSpec, Scenario, StateSpace};
+use magdamp_core::linear::StationaryRms;
 use magdamp_report::plot::{Axis, Figure, Legend, Panel, Series, Style, PASSIVE, SEMI_ACTIVE};
 use magdamp_scenario::output;
-use serde::Serialize;
+use magdamp_study::linear::{self as lin, Curve, Mode, INPUTS, OUTPUTS};
 use std::path::{Path, PathBuf};
 
 /// Frequency grid and extra points of `magdamp linear`.
@@ -36,160 +36,6 @@ pub struct LinearArgs {
     pub at: Vec<f64>,
 }
 
-/// Inputs of the model, as named in the files.
-const INPUTS: [(&str, &str); 2] = [("road", "m"), ("force", "N")];
-/// Outputs reported: (index in the model's outputs, name, unit).
-const OUTPUTS: [(usize, &str, &str); 4] = [
-    (0, "body_acc", "m/s^2"),
-    (1, "deflection", "m"),
-    (2, "deflection_rate", "m/s"),
-    (3, "tire_load", "N"),
-];
-
-#[derive(Serialize)]
-struct Mode {
-    re: f64,
-    im: f64,
-    natural_frequency_hz: f64,
-    damping_ratio: f64,
-}
-
-fn modes(eigenvalues: &[Complex<f64>]) -> Vec<Mode> {
-    let mut v: Vec<Mode> = eigenvalues
-        .iter()
-        .map(|l| {
-            let wn = l.norm();
-            Mode {
-                re: l.re,
-                im: l.im,
-                natural_frequency_hz: wn / (2.0 * std::f64::consts::PI),
-                damping_ratio: if wn > 0.0 { -l.re / wn } else { f64::NAN },
-            }
-        })
-        .collect();
-    v.sort_by(|a, b| {
-        a.natural_frequency_hz
-            .total_cmp(&b.natural_frequency_hz)
-            .then(a.im.total_cmp(&b.im))
-    });
-    v
-}
-
-fn rows<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec<Vec<f64>> {
-    (0..R)
-        .map(|i| (0..C).map(|j| m[(i, j)]).collect())
-        .collect()
-}
-
-fn drows(m: &nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows())
-        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
-        .collect()
-}
-
-#[derive(Serialize)]
-struct Model {
-    states: [&'static str; 4],
-    inputs: [&'static str; 2],
-    outputs: [&'static str; 4],
-    a: Vec<Vec<f64>>,
-    b: Vec<Vec<f64>>,
-    c: Vec<Vec<f64>>,
-    d: Vec<Vec<f64>>,
-}
-
-fn model(ss: &StateSpace) -> Model {
-    Model {
-        states: ["x_s", "x_u", "v_s", "v_u"],
-        inputs: ["road_m", "force_n"],
-        outputs: [
-            "body_acc_m_s2",
-            "deflection_m",
-            "deflection_rate_m_s",
-            "tire_load_n",
-        ],
-        a: rows(&ss.a),
-        b: rows(&ss.b),
-        c: rows(&ss.c),
-        d: rows(&ss.d),
-    }
-}
-
-#[derive(Serialize)]
-struct LqrReport {
-    /// Where the weights come from: "scenario" or "default".
-    weights_from: &'static str,
-    acceleration_scale_m_s2: Option<f64>,
-    deflection_scale_m: Option<f64>,
-    tire_load_scale_n: Option<f64>,
-    force_scale_n: f64,
-    q: Vec<Vec<f64>>,
-    r: Vec<Vec<f64>>,
-    n: Vec<Vec<f64>>,
-    /// `u = −K x`, `x = [x_s, x_u, v_s, v_u]` (the controller uses displacements relative to the road).
-    gain: [f64; 4],
-    riccati: Vec<Vec<f64>>,
-    riccati_relative_residual: f64,
-    closed_loop_modes: Vec<Mode>,
-    closed_loop: Model,
-}
-
-/// The stationary RMS on the scenario's ISO 8608 road, from the Lyapunov equation.
-#[derive(Serialize)]
-struct RoadRms {
-    roughness_m3: f64,
-    speed_m_s: f64,
-    lower_cutoff_1_m: f64,
-    /// The linearised plant with no actuator force (the scenario's own loop when its controller
-    /// is passive).
-    passive: StationaryRms,
-    /// The LQR state feedback of this report closed ideally (continuous, full state, no
-    /// saturation).
-    lqr: Option<StationaryRms>,
-}
-
-#[derive(Serialize)]
-struct LinearReport {
-    scenario: String,
-    driver_mode: &'static str,
-    magnet_stiffness_n_per_m: f64,
-    model: Model,
-    passive_modes: Vec<Mode>,
-    lqr: LqrReport,
-    /// `None` unless the road is ISO 8608 filtered noise.
-    stationary_rms: Option<RoadRms>,
-}
-
-/// The stationary RMS of the passive plant and the ideal LQR loop on `scenario`'s road, if it
-/// is an ISO 8608 filtered-noise road.
-fn road_rms(scenario: &Scenario, an: &Analysis) -> Option<RoadRms> {
-    let magdamp_core::road::RoadSpec::Iso8608 {
-        roughness,
-        speed,
-        lower_cutoff,
-        method: magdamp_core::road::Iso8608Method::FilteredNoise,
-    } = scenario.road
-    else {
-        return None;
-    };
-    Some(RoadRms {
-        roughness_m3: roughness,
-        speed_m_s: speed,
-        lower_cutoff_1_m: lower_cutoff,
-        passive: an.open.iso8608_rms(roughness, speed, lower_cutoff)?,
-        lqr: an.closed.iso8608_rms(roughness, speed, lower_cutoff),
-    })
-}
-
-/// The LQR weights of the scenario's controller, or the plant's defaults.
-pub fn lqr_weights(scenario: &Scenario) -> (LqrConfig, &'static str) {
-    match &scenario.controller {
-        ControllerSpec::Lqr(c) => (*c, "scenario"),
-        _ => (LqrConfig::default_for(&scenario.quarter_car), "default"),
-    }
-}
-
-/// Most points of the frequency grid (`--points`).
 const MAX_POINTS: usize = 100_000;
 
 /// `--points`: a whole number from 2 to [`MAX_POINTS`].
@@ -207,65 +53,13 @@ fn points_in_range(text: &str) -> std::result::Result<usize, String> {
 }
 
 fn grid(args: &LinearArgs) -> Result<Vec<f64>> {
-    let bad = |what: &str| {
-        anyhow::Error::new(magdamp_scenario::ScenarioError::BadValue {
-            key: what.into(),
-            reason: "must be a positive finite frequency, --f-min below --f-max".into(),
-        })
-    };
-    if !(args.f_min > 0.0 && args.f_max > args.f_min && args.f_max.is_finite()) {
-        return Err(bad("--f-min/--f-max"));
-    }
     if !(2..=MAX_POINTS).contains(&args.points) {
         anyhow::bail!(magdamp_scenario::ScenarioError::BadValue {
             key: "--points".into(),
             reason: format!("must be 2 to {MAX_POINTS}"),
         });
     }
-    let mut f: Vec<f64> = (0..args.points)
-        .map(|k| args.f_min * (args.f_max / args.f_min).powf(k as f64 / (args.points - 1) as f64))
-        .collect();
-    for &x in &args.at {
-        if !(x > 0.0 && x.is_finite()) {
-            return Err(bad("--at"));
-        }
-        f.push(x);
-    }
-    f.sort_by(f64::total_cmp);
-    f.dedup();
-    Ok(f)
-}
-
-/// One curve: magnitude and phase per frequency.
-struct Curve {
-    input: usize,
-    output: usize,
-    points: Vec<(f64, f64, f64)>,
-}
-
-fn responses(ss: &StateSpace, freqs: &[f64]) -> Vec<Curve> {
-    let mut curves = Vec::new();
-    let h: Vec<_> = freqs.iter().map(|f| ss.frequency_response(*f)).collect();
-    for input in 0..2 {
-        for (oi, (row, _, _)) in OUTPUTS.iter().enumerate() {
-            let points = freqs
-                .iter()
-                .zip(&h)
-                .filter_map(|(f, h)| {
-                    h.as_ref().map(|h| {
-                        let v = h[(*row, input)];
-                        (*f, v.norm(), v.arg().to_degrees())
-                    })
-                })
-                .collect();
-            curves.push(Curve {
-                input,
-                output: oi,
-                points,
-            });
-        }
-    }
-    curves
+    Ok(lin::grid(args.f_min, args.f_max, args.points, &args.at)?)
 }
 
 fn bode(id: &str, title: &str, input: usize, passive: &[Curve], lqr: &[Curve]) -> Figure {
@@ -297,9 +91,9 @@ fn bode(id: &str, title: &str, input: usize, passive: &[Curve], lqr: &[Curve]) -
             .legend(Legend::LowerLeft),
         );
         panels.push(Panel::new(
-            format!("{name} per {}: phase", INPUTS[input].0),
+            format!("{name} per {}: phase (unwrapped)", INPUTS[input].0),
             Axis::log("frequency (Hz)"),
-            Axis::linear("phase (deg)").range(-180.0, 180.0),
+            Axis::linear("phase (deg)"),
             vec![
                 Series::line("passive", PASSIVE, ph(&p)),
                 Series::line("LQR closed loop", SEMI_ACTIVE, ph(&l)).styled(Style::Dashed),
@@ -319,33 +113,8 @@ fn outputs(dir: &Path) -> Vec<PathBuf> {
         v.push(dir.join(format!("{id}.svg")));
         v.push(dir.join(format!("{id}.png")));
     }
+    v.extend(crate::linear_loop::outputs(dir));
     v
-}
-
-/// The linear analysis of a scenario: the model, its LQR design and the closed loop.
-pub struct Analysis {
-    /// The open (passive) model.
-    pub open: StateSpace,
-    /// The LQR weights used and where they come from.
-    pub weights: (LqrConfig, &'static str),
-    /// The design.
-    pub design: LqrDesign,
-    /// The closed loop, inputs `[x_t, extra force]`.
-    pub closed: StateSpace,
-}
-
-/// Linearises `scenario` and designs its LQR.
-pub fn analyse(scenario: &Scenario) -> Result<Analysis> {
-    let open = StateSpace::from_quarter_car(&scenario.quarter_car);
-    let weights = lqr_weights(scenario);
-    let design = lqr::design(&open, &weights.0).context("LQR design")?;
-    let closed = closed_loop(&open, &design.gain);
-    Ok(Analysis {
-        open,
-        weights,
-        design,
-        closed,
-    })
 }
 
 /// Runs `magdamp linear`.
@@ -354,75 +123,21 @@ pub fn run(args: &LinearArgs) -> Result<()> {
     output::clear(&files)?;
     let freqs = grid(args)?;
     let scenario = args.overrides.load(&args.scenario)?;
-    let an = analyse(&scenario)?;
-    let qc = &scenario.quarter_car;
-    let (cfg, from) = an.weights;
-    let (q, r, n) = lqr::weights(&an.open, &cfg);
+    let an = lin::analyse(&scenario)?;
+    let report = lin::report(&scenario, &an);
+    let own = magdamp_study::linear_loop::analyse(&scenario, &freqs, None, 4000)?;
 
     let written = (|| -> Result<()> {
-        let passive = responses(&an.open, &freqs);
-        let lqr_curves = responses(&an.closed, &freqs);
-
-        let mut csv =
-            String::from("loop,input,output,frequency_hz,magnitude,magnitude_db,phase_deg,unit\n");
-        for (name, curves) in [("passive", &passive), ("lqr", &lqr_curves)] {
-            for c in curves {
-                let (_, out, unit) = OUTPUTS[c.output];
-                let (inp, in_unit) = INPUTS[c.input];
-                for (f, m, ph) in &c.points {
-                    csv += &format!(
-                        "{name},{inp},{out},{f:?},{m:?},{:?},{ph:?},{unit}/{in_unit}\n",
-                        20.0 * m.log10()
-                    );
-                }
-            }
-        }
-        output::write_text(&args.out.join("frequency_response.csv"), &csv)?;
-
-        let passive_modes = modes(&an.open.eigenvalues());
-        let lqr_modes = modes(&an.design.closed_loop);
-        let mut eig = String::from("loop,re,im,natural_frequency_hz,damping_ratio\n");
-        for (name, ms) in [("passive", &passive_modes), ("lqr", &lqr_modes)] {
-            for m in ms {
-                eig += &format!(
-                    "{name},{:?},{:?},{:?},{:?}\n",
-                    m.re, m.im, m.natural_frequency_hz, m.damping_ratio
-                );
-            }
-        }
-        output::write_text(&args.out.join("eigenvalues.csv"), &eig)?;
-
-        let report = LinearReport {
-            scenario: scenario.name.clone(),
-            driver_mode: match qc.driver.mode {
-                magdamp_core::DriveMode::Voltage => "voltage",
-                magdamp_core::DriveMode::Current => "current",
-                magdamp_core::DriveMode::Force => "force",
-            },
-            magnet_stiffness_n_per_m: if qc.has_magnet() {
-                qc.magnet.dforce_dz(qc.magnet.static_gap, 0.0)
-            } else {
-                0.0
-            },
-            model: model(&an.open),
-            passive_modes,
-            stationary_rms: road_rms(&scenario, &an),
-            lqr: LqrReport {
-                weights_from: from,
-                acceleration_scale_m_s2: cfg.acceleration_scale,
-                deflection_scale_m: cfg.deflection_scale,
-                tire_load_scale_n: cfg.tire_load_scale,
-                force_scale_n: cfg.force_scale,
-                q: drows(&q),
-                r: drows(&r),
-                n: drows(&n),
-                gain: an.design.gain,
-                riccati: drows(&an.design.riccati),
-                riccati_relative_residual: an.design.residual,
-                closed_loop_modes: lqr_modes,
-                closed_loop: model(&an.closed),
-            },
-        };
+        let passive = lin::responses(&an.open, &freqs);
+        let lqr_curves = lin::responses(&an.closed, &freqs);
+        output::write_text(
+            &args.out.join("frequency_response.csv"),
+            &lin::frequency_response_csv(&passive, &lqr_curves),
+        )?;
+        output::write_text(
+            &args.out.join("eigenvalues.csv"),
+            &lin::eigenvalues_csv(&report),
+        )?;
         output::write_json(&args.out.join("linear.json"), &report)?;
 
         for (id, title, input) in [
@@ -439,6 +154,7 @@ pub fn run(args: &LinearArgs) -> Result<()> {
             .save(&args.out)
             .with_context(|| format!("figure {id}"))?;
         }
+        crate::linear_loop::write(&args.out, &own, &scenario.name)?;
         Ok(())
     })();
     written.inspect_err(|_| {
@@ -456,17 +172,17 @@ pub fn run(args: &LinearArgs) -> Result<()> {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    println!("  passive: {}", show(&modes(&an.open.eigenvalues())));
+    println!("  passive: {}", show(&report.passive_modes));
     println!(
         "  LQR ({} weights, K = [{:.4e}, {:.4e}, {:.4e}, {:.4e}]): {}",
-        from,
+        report.lqr.weights_from,
         an.design.gain[0],
         an.design.gain[1],
         an.design.gain[2],
         an.design.gain[3],
-        show(&modes(&an.design.closed_loop))
+        show(&report.lqr.closed_loop_modes)
     );
-    match road_rms(&scenario, &an) {
+    match &report.stationary_rms {
         Some(r) => {
             let show = |what: &str, s: &StationaryRms| {
                 println!(
@@ -489,6 +205,9 @@ pub fn run(args: &LinearArgs) -> Result<()> {
         None => println!(
             "stationary RMS: computed for an ISO 8608 road with method \"filtered-noise\" only"
         ),
+    }
+    for line in crate::linear_loop::summary(&own) {
+        println!("{line}");
     }
     println!("written: {}", args.out.display());
     Ok(())

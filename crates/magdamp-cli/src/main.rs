@@ -14,6 +14,7 @@ mod design;
 mod figure;
 mod fmu;
 mod linear;
+mod linear_loop;
 mod paper;
 mod scenario_args;
 mod seeds_table;

@@ -864,3 +864,69 @@ pub fn margins(l: &Discrete, f_min: f64) -> Margins {
         stability_margin: best_sm,
     }
 }
+
+impl SampledLoop {
+    /// The closed loop's steady response to a continuous road `x_t = e^{j 2π f t}` at the road's
+    /// own frequency, for each of [`OUTPUTS`] (the component at `f`; the hold also makes images at
+    /// `f ± k/T_c`, which are left out). Exact for the sampled loop: over one period the road
+    /// moves the plant by `g = (jωI − A)⁻¹ (e^{jωT} I − Φ) B_r e^{jωkT}`, which drives the discrete
+    /// closed loop to the command samples `U e^{jωkT}`; the held command's component at `ω` is
+    /// `U (1 − e^{−jωT})/(jωT)`, and the plant's continuous response to it and to the road gives
+    /// the outputs. `None` at a pole or `f ≤ 0`.
+    pub fn road_response(&self, frequency_hz: f64) -> Option<Vec<Complex<f64>>> {
+        if !(frequency_hz > 0.0) {
+            return None;
+        }
+        let w = 2.0 * std::f64::consts::PI * frequency_hz;
+        let t = self.period;
+        let jw = Complex::new(0.0, w);
+        let z = Complex::new((w * t).cos(), (w * t).sin());
+        let p = self.plant_discrete();
+        let n = p.a.nrows();
+        let eye = DMatrix::<Complex<f64>>::identity(n, n);
+        let a = complex(&self.plant.a);
+        let br = complex(&self.plant.b.columns(0, 1).into_owned());
+        let bu = complex(&self.plant.b.columns(1, 1).into_owned());
+        let resolvent = (&eye * jw - &a).lu();
+        let g = resolvent.solve(&((&eye * z - complex(&p.a)) * &br))?;
+        // The closed loop on the held-road model, with the road column replaced by g.
+        let cl = self.closed();
+        let k = &self.controller;
+        let nc = k.a.nrows();
+        let u_r = k.d[(0, 2)];
+        let mut b = DMatrix::<Complex<f64>>::zeros(n + nc, 1);
+        let bu_d = p.b.column(1);
+        for i in 0..n {
+            b[(i, 0)] = g[(i, 0)] + Complex::new(bu_d[i] * u_r, 0.0);
+        }
+        for i in 0..nc {
+            b[(n + i, 0)] = Complex::new(k.b[(i, 2)], 0.0);
+        }
+        let m = DMatrix::<Complex<f64>>::identity(n + nc, n + nc) * z - complex(&cl.a);
+        let xi = m.lu().solve(&b)?;
+        let ny = cl.c.nrows() - 1;
+        let u = (complex(&cl.c.rows(ny, 1).into_owned()) * &xi)[(0, 0)] + Complex::new(u_r, 0.0);
+        let hold = (Complex::new(1.0, 0.0) - z.conj()) / (jw * t);
+        let x = resolvent.solve(&(&br + &bu * (u * hold)))?;
+        let y = complex(&self.plant.c) * x
+            + complex(&self.plant.d.columns(0, 1).into_owned())
+            + complex(&self.plant.d.columns(1, 1).into_owned()) * (u * hold);
+        let mut out: Vec<Complex<f64>> = y.iter().copied().collect();
+        out.push(u);
+        Some(out)
+    }
+}
+
+/// Phases in degrees made continuous along a curve: each point moved by whole turns to lie
+/// within 180° of the one before (the first point kept in (−180°, 180°]).
+pub fn unwrap_degrees(phases: &[f64]) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::with_capacity(phases.len());
+    for &p in phases {
+        let v = match out.last() {
+            None => p,
+            Some(&prev) => p + 360.0 * ((prev - p) / 360.0).round(),
+        };
+        out.push(v);
+    }
+    out
+}

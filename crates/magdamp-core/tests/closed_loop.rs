@@ -296,3 +296,79 @@ fn pid_loop_rms_matches_long_runs_within_3_percent() {
         );
     }
 }
+
+/// The component at `f` of a recorded signal over the rows, `(2/N) Σ y_k e^{−j2πf t_k}`.
+fn fundamental(rows: &[Row], f: f64, y: impl Fn(&Row) -> f64) -> Complex<f64> {
+    let w = 2.0 * std::f64::consts::PI * f;
+    let sum: Complex<f64> = rows
+        .iter()
+        .map(|r| Complex::new(0.0, -w * r.t_s).exp() * y(r))
+        .sum();
+    sum * (2.0 / rows.len() as f64)
+}
+
+/// The closed loop's response to a sine road, against a simulated run: a PID with a filtered
+/// derivative and one tick of sensor latency at a slow 4 ms tick (so the hold's delay and the
+/// latency matter), on a 1 mm sine at 1.5 Hz and 7 Hz. The run's component at the road frequency,
+/// over whole cycles once the start has died away, must match within 0.5 %.
+#[test]
+fn road_response_matches_a_simulated_sine_run() {
+    let mut s = force_mode(pid(6000.0, 0.0, 1500.0, 8e-3), 4e-3);
+    s.sensors.latency_ticks = 1;
+    let lp = SampledLoop::of(&s).unwrap();
+    let slowest = lp
+        .closed_loop_poles_s()
+        .iter()
+        .map(|p| -p.re)
+        .fold(f64::INFINITY, f64::min);
+    assert!(slowest > 0.0, "the loop must be stable");
+    let settle = (12.0 / slowest).ceil();
+    for f in [1.5f64, 7.0] {
+        let cycles = (20.0 * f).round();
+        let mut run = s.clone();
+        run.road = RoadSpec::Sine(magdamp_core::road::SineWave {
+            amplitude: 1e-3,
+            frequency: f,
+        });
+        run.simulation.duration = settle + cycles / f;
+        let mut ts = TimeSeries::default();
+        simulate(&run, &mut ts).unwrap();
+        let keep: Vec<Row> = ts
+            .rows
+            .iter()
+            .filter(|r| r.t_s >= settle - 1e-9 && r.t_s < run.simulation.duration - 1e-6)
+            .copied()
+            .collect();
+        let road = fundamental(&keep, f, |r| r.road_m);
+        let h = lp.road_response(f).unwrap();
+        for (what, k, get) in [
+            (
+                "body displacement",
+                0,
+                (|r: &Row| r.body_disp_m) as fn(&Row) -> f64,
+            ),
+            ("body acceleration", 1, |r: &Row| r.body_acc_m_s2),
+            ("deflection", 2, |r: &Row| r.deflection_m),
+            ("tyre load", 4, |r: &Row| r.tire_force_n),
+        ] {
+            let sim = fundamental(&keep, f, get) / road;
+            let err = (sim - h[k]).norm() / h[k].norm();
+            assert!(
+                err < 5e-3,
+                "{what} at {f} Hz: loop {:.5e}∠{:.2}°, run {:.5e}∠{:.2}° ({:.3} %)",
+                h[k].norm(),
+                h[k].arg().to_degrees(),
+                sim.norm(),
+                sim.arg().to_degrees(),
+                100.0 * err
+            );
+        }
+    }
+}
+
+#[test]
+fn unwrapped_phase_has_no_jumps() {
+    let wrapped = [170.0, -175.0, -160.0, 179.0, -179.0];
+    let u = magdamp_core::closed_loop::unwrap_degrees(&wrapped);
+    assert_eq!(u, vec![170.0, 185.0, 200.0, 179.0, 181.0]);
+}

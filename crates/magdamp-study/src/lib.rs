@@ -25,6 +25,7 @@ pub mod design;
 pub mod ensemble;
 mod error;
 pub mod linear;
+pub mod linear_loop;
 pub mod metric;
 pub mod tune;
 

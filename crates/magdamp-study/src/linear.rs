@@ -304,13 +304,14 @@ pub struct Curve {
     pub points: Vec<(f64, f64, f64)>,
 }
 
-/// Every input → output curve of `ss` on `freqs`.
+/// Every input → output curve of `ss` on `freqs`, the phase unwrapped along the curve (no ±180°
+/// jumps between neighbouring frequencies; the first point in (−180°, 180°]).
 pub fn responses(ss: &StateSpace, freqs: &[f64]) -> Vec<Curve> {
     let mut curves = Vec::new();
     let h: Vec<_> = freqs.iter().map(|f| ss.frequency_response(*f)).collect();
     for input in 0..2 {
         for (oi, (row, _, _)) in OUTPUTS.iter().enumerate() {
-            let points = freqs
+            let raw: Vec<(f64, f64, f64)> = freqs
                 .iter()
                 .zip(&h)
                 .filter_map(|(f, h)| {
@@ -319,6 +320,13 @@ pub fn responses(ss: &StateSpace, freqs: &[f64]) -> Vec<Curve> {
                         (*f, v.norm(), v.arg().to_degrees())
                     })
                 })
+                .collect();
+            let phases =
+                magdamp_core::closed_loop::unwrap_degrees(&raw.iter().map(|p| p.2).collect::<Vec<_>>());
+            let points = raw
+                .iter()
+                .zip(phases)
+                .map(|((f, m, _), ph)| (*f, *m, ph))
                 .collect();
             curves.push(Curve {
                 input,
