@@ -403,7 +403,19 @@ impl Law {
         let d = DMatrix::from_fn(1, 3, |_, j| {
             (w_m[j] + b[(1, j)] * w_1 + b[(3, j)] * w_2) * scale
         });
-        Law { a, b, c, d }
+        // An estimate the force does not use is left out (its pole κ would be neither driven
+        // into the command nor seen by it).
+        let keep: Vec<usize> = [(w_1, [0, 1]), (w_2, [2, 3])]
+            .iter()
+            .filter(|(w, _)| *w != 0.0)
+            .flat_map(|(_, s)| s.iter().copied())
+            .collect();
+        Law {
+            a: a.select_rows(&keep).select_columns(&keep),
+            b: b.select_rows(&keep),
+            c: c.select_columns(&keep),
+            d,
+        }
     }
 
     /// The law seeing the readings `n` ticks late (the sensors' latency).
@@ -478,6 +490,8 @@ pub struct Margins {
     pub phase_margin: Option<Crossover>,
     /// `min |1 + L|` over the frequencies up to Nyquist, and where.
     pub stability_margin: Crossover,
+    /// The searched band, Hz: from its lower end to Nyquist.
+    pub searched_hz: (f64, f64),
 }
 
 impl SampledLoop {
@@ -798,7 +812,8 @@ pub fn margins(l: &Discrete, f_min: f64) -> Margins {
     // ω = 0 side and Nyquist: L is real there.
     for (f, v) in [(0.0, at(0.0)), (nyquist, values[points - 1])] {
         if let Some(h) = v {
-            if h.re < 0.0 && h.im.abs() <= 1e-9 * h.norm() {
+            // A pole there (an integrator at z = 1) is no crossover.
+            if h.norm() < 1e9 && h.re < 0.0 && h.im.abs() <= 1e-9 * h.norm() {
                 phase_crossovers.push(Crossover {
                     frequency_hz: f,
                     margin: 1.0 / h.norm(),
@@ -862,6 +877,7 @@ pub fn margins(l: &Discrete, f_min: f64) -> Margins {
         gain_margin,
         phase_margin,
         stability_margin: best_sm,
+        searched_hz: (lo, nyquist),
     }
 }
 

@@ -143,6 +143,66 @@ pub struct RoadRms {
     pub share_beyond_limit: Option<f64>,
 }
 
+/// The controller's parameters as the loop uses them (SI, the command's unit per measured unit),
+/// so that an independent tool can rebuild the law.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct LawParameters {
+    /// PID: `body_displacement` or `deflection`.
+    pub measure: Option<&'static str>,
+    /// PID `K_p`.
+    pub kp: Option<f64>,
+    /// PID `K_i`, per second.
+    pub ki: Option<f64>,
+    /// PID `K_d`, seconds.
+    pub kd: Option<f64>,
+    /// PID derivative filter `T_f`, s.
+    pub derivative_filter_s: Option<f64>,
+    /// Skyhook family `c_sky`, N·s/m.
+    pub sky_damping: Option<f64>,
+    /// Skyhook family `c_gnd`, N·s/m.
+    pub ground_damping: Option<f64>,
+    /// LQR gain `K` on `[x_s − x_t, x_u − x_t, ẋ_s, ẋ_u]`, N per state unit.
+    pub lqr_gain: Option<[f64; 4]>,
+    /// The sensors' velocity filter `T_v`, s.
+    pub velocity_filter_s: f64,
+    /// The sensors' latency, ticks.
+    pub latency_ticks: usize,
+}
+
+fn law_parameters(scenario: &Scenario) -> LawParameters {
+    let mut p = LawParameters {
+        velocity_filter_s: scenario.sensors.velocity_filter,
+        latency_ticks: scenario.sensors.latency_ticks,
+        ..Default::default()
+    };
+    match &scenario.controller {
+        ControllerSpec::Pid(c) => {
+            p.measure = Some(match c.measure {
+                magdamp_core::PidMeasure::BodyDisplacement => "body_displacement",
+                magdamp_core::PidMeasure::Deflection => "deflection",
+            });
+            p.kp = Some(c.kp);
+            p.ki = Some(c.ki);
+            p.kd = Some(c.kd);
+            p.derivative_filter_s = Some(c.derivative_filter);
+        }
+        ControllerSpec::Skyhook(c) | ControllerSpec::Groundhook(c) | ControllerSpec::Hybrid(c) => {
+            p.sky_damping = Some(c.sky_damping);
+            p.ground_damping = Some(c.ground_damping);
+        }
+        ControllerSpec::Lqr(c) => {
+            p.lqr_gain = magdamp_core::control::lqr::design(
+                &StateSpace::from_quarter_car(&scenario.quarter_car),
+                c,
+            )
+            .ok()
+            .map(|d| d.gain);
+        }
+        _ => {}
+    }
+    p
+}
+
 /// The analysis of a linear loop.
 #[derive(Clone, Debug, Serialize)]
 pub struct LoopReport {
@@ -156,6 +216,8 @@ pub struct LoopReport {
     pub nyquist_hz: f64,
     /// The command's unit.
     pub command_unit: &'static str,
+    /// The law's parameters.
+    pub parameters: LawParameters,
     /// The coil's force per unit of command at the static point.
     pub force_per_command: f64,
     /// The plant's state names.
@@ -341,8 +403,23 @@ pub fn analyse(
             })
             .collect::<Vec<_>>()
     };
-    let closed_mp = per_output(&closed_h);
     let passive_mp = per_output(&passive_h);
+    // The loop's phase on the passive curve's branch at the lowest frequency, so that the two
+    // curves are compared, not two whole turns apart.
+    let closed_mp: Vec<Vec<Option<(f64, f64)>>> = per_output(&closed_h)
+        .into_iter()
+        .zip(&passive_mp)
+        .map(|(c, p)| {
+            let first = |v: &[Option<(f64, f64)>]| v.iter().flatten().next().map(|x| x.1);
+            let turns = match (first(&c), first(p)) {
+                (Some(a), Some(b)) => ((b - a) / 360.0).round() * 360.0,
+                _ => 0.0,
+            };
+            c.into_iter()
+                .map(|x| x.map(|(m, ph)| (m, ph + turns)))
+                .collect()
+        })
+        .collect();
     let l_mp = mag_phase(
         &freqs
             .iter()
@@ -405,6 +482,7 @@ pub fn analyse(
         period_s: t,
         nyquist_hz: nyquist,
         command_unit: lp.command_unit,
+        parameters: law_parameters(scenario),
         force_per_command: lp.force_per_command,
         plant_states: lp.plant_states.clone(),
         plant: Matrices {
