@@ -41,8 +41,8 @@ fn json(path: PathBuf) -> Value {
 /// Three 600-s runs of a PID in force mode on an ISO 8608 class C road (1800 s of road, about 1500
 /// correlation times of the slowest well-damped mode), mean square over the seeds, against the
 /// closed-loop Lyapunov RMS that `magdamp linear` prints: within 3 % for body displacement,
-/// acceleration, deflection and tyre load. The same loop is 26-54 % away from the passive answer,
-/// so the check tells the loops apart.
+/// acceleration, deflection and tyre load. The passive answer is more than 10 % away from the
+/// runs, so the check tells the loops apart.
 #[test]
 fn own_loop_rms_matches_long_runs_of_the_binary() {
     let scenario = repo_file("tests/control/pid_force_iso.toml");
