@@ -321,8 +321,9 @@ pub fn responses(ss: &StateSpace, freqs: &[f64]) -> Vec<Curve> {
                     })
                 })
                 .collect();
-            let phases =
-                magdamp_core::closed_loop::unwrap_degrees(&raw.iter().map(|p| p.2).collect::<Vec<_>>());
+            let phases = magdamp_core::closed_loop::unwrap_degrees(
+                &raw.iter().map(|p| p.2).collect::<Vec<_>>(),
+            );
             let points = raw
                 .iter()
                 .zip(phases)
