@@ -78,9 +78,13 @@ pub struct ScenarioCache {
     last: Option<(u64, std::result::Result<Scenario, String>)>,
 }
 
-/// Runs one variant, metrics only. A scenario the model rejects, a run that fails and even a
-/// panic become an error result.
-pub fn run_one(plan: &Plan, id: RunId, cache: &mut ScenarioCache) -> RunResult {
+/// The scenario of one run with its seed set, or the run's error result (its scenario does not
+/// read, or its seed overflows).
+fn prepare(
+    plan: &Plan,
+    id: RunId,
+    cache: &mut ScenarioCache,
+) -> std::result::Result<(u64, Scenario), RunResult> {
     if cache.last.as_ref().map(|(p, _)| *p) != Some(id.point) {
         let s = plan.scenario(id.point).map_err(|e| e.to_string());
         cache.last = Some((id.point, s));
@@ -93,38 +97,96 @@ pub fn run_one(plan: &Plan, id: RunId, cache: &mut ScenarioCache) -> RunResult {
         Ok(s) => s.simulation.seed,
         Err(_) => own_seed(plan, id.point),
     };
-    let seed = match plan.seed(own, id.seed_index) {
-        Ok(s) => s,
-        Err(e) => {
-            return RunResult {
-                id,
-                seed: own,
-                outcome: Err(e),
-            }
-        }
-    };
-    let outcome = match scenario {
-        Err(e) => Err(e.clone()),
+    let seed = plan.seed(own, id.seed_index).map_err(|e| RunResult {
+        id,
+        seed: own,
+        outcome: Err(e),
+    })?;
+    match scenario {
+        Err(e) => Err(RunResult {
+            id,
+            seed,
+            outcome: Err(e.clone()),
+        }),
         Ok(s) => {
             let mut s = s.clone();
             s.simulation.seed = seed;
-            let run =
-                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| simulate(&s, &mut ())));
-            match run {
-                Ok(Ok(summary)) => Ok(metric_values(&summary)),
-                Ok(Err(e)) => Err(e.to_string()),
-                Err(panic) => Err(format!(
-                    "the run panicked: {}",
-                    panic
-                        .downcast_ref::<&str>()
-                        .map(|s| s.to_string())
-                        .or_else(|| panic.downcast_ref::<String>().cloned())
-                        .unwrap_or_default()
-                )),
+            Ok((seed, s))
+        }
+    }
+}
+
+/// A run's outcome from its summary or error.
+fn outcome(
+    run: magdamp_core::Result<magdamp_core::Summary>,
+) -> std::result::Result<Vec<Option<f64>>, String> {
+    match run {
+        Ok(summary) => Ok(metric_values(&summary)),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// `f` with a panic turned into an error message.
+fn unpanicked<T>(f: impl FnOnce() -> T) -> std::result::Result<T, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|panic| {
+        format!(
+            "the run panicked: {}",
+            panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_default()
+        )
+    })
+}
+
+/// Runs one variant, metrics only. A scenario the model rejects, a run that fails and even a
+/// panic become an error result.
+pub fn run_one(plan: &Plan, id: RunId, cache: &mut ScenarioCache) -> RunResult {
+    match prepare(plan, id, cache) {
+        Err(result) => result,
+        Ok((seed, s)) => RunResult {
+            id,
+            seed,
+            outcome: unpanicked(|| simulate(&s, &mut ())).and_then(outcome),
+        },
+    }
+}
+
+/// Runs several variants, metrics only: [`run_one`] for each, with the runs that share their
+/// plant and timing stepped together in SIMD lanes ([`magdamp_core::lanes`]; the same numbers).
+/// A panic among the lanes sends each of their runs through [`run_one`] alone.
+pub fn run_many(plan: &Plan, ids: &[RunId], cache: &mut ScenarioCache) -> Vec<RunResult> {
+    let mut results: Vec<Option<RunResult>> = Vec::with_capacity(ids.len());
+    let mut ready = Vec::with_capacity(ids.len());
+    let mut scenarios = Vec::with_capacity(ids.len());
+    for (i, id) in ids.iter().enumerate() {
+        match prepare(plan, *id, cache) {
+            Ok((seed, s)) => {
+                ready.push((i, seed));
+                scenarios.push(s);
+                results.push(None);
+            }
+            Err(r) => results.push(Some(r)),
+        }
+    }
+    match unpanicked(|| magdamp_core::lanes::simulate_lanes(&scenarios)) {
+        Ok(runs) => {
+            for ((i, seed), run) in ready.into_iter().zip(runs) {
+                results[i] = Some(RunResult {
+                    id: ids[i],
+                    seed,
+                    outcome: outcome(run),
+                });
             }
         }
-    };
-    RunResult { id, seed, outcome }
+        Err(_) => {
+            for (i, _) in ready {
+                results[i] = Some(run_one(plan, ids[i], cache));
+            }
+        }
+    }
+    results.into_iter().flatten().collect()
 }
 
 /// Most worker threads per core a sweep starts.
@@ -135,8 +197,8 @@ pub fn max_threads() -> usize {
     THREADS_PER_CORE * std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
-/// The most runs a worker takes at once.
-const CHUNK: u64 = 16;
+/// The most runs a worker takes at once: as many as the SIMD lanes step together.
+const CHUNK: u64 = magdamp_core::lanes::LANES as u64;
 
 /// A thread pool of `threads` threads (0: `RAYON_NUM_THREADS`, else one per core).
 pub fn pool(threads: usize) -> Result<rayon::ThreadPool> {
@@ -175,10 +237,10 @@ pub fn execute(
     let next = AtomicU64::new(start);
     let stop = AtomicBool::new(false);
     let workers = pool.current_num_threads().max(1);
-    // Workers take runs in chunks and hand each chunk over at once: one counter update and one
-    // channel message per chunk rather than per run. Chunks stay small next to the runs each
-    // worker takes, so the reorder buffer stays small too.
-    let chunk = ((end - start) / (workers as u64 * 64)).clamp(1, CHUNK);
+    // Workers take runs in chunks (stepped together in SIMD lanes) and hand each chunk over at
+    // once: one counter update and one channel message per chunk rather than per run. A chunk
+    // is at most a quarter of a worker's share, so the last chunks balance the workers.
+    let chunk = ((end - start) / (workers as u64 * 4)).clamp(1, CHUNK);
     let (tx, rx) = mpsc::sync_channel::<(u64, Vec<RunResult>)>(256);
     pool.in_place_scope(|scope| {
         for _ in 0..workers {
@@ -191,9 +253,10 @@ pub fn execute(
                     if first >= end {
                         break;
                     }
-                    let results = (first..(first + chunk).min(end))
-                        .map(|pos| run_one(plan, plan.run_id(shard.run(pos)), &mut cache))
+                    let ids: Vec<RunId> = (first..(first + chunk).min(end))
+                        .map(|pos| plan.run_id(shard.run(pos)))
                         .collect();
+                    let results = run_many(plan, &ids, &mut cache);
                     if tx.send((first, results)).is_err() {
                         break;
                     }

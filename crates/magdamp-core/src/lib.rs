@@ -33,6 +33,7 @@ pub mod driver;
 mod error;
 pub mod hardware;
 pub mod integrator;
+pub mod lanes;
 pub mod linear;
 pub mod magnet;
 pub mod metrics;

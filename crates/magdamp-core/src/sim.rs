@@ -147,10 +147,10 @@ impl Scenario {
 }
 
 #[derive(Clone, Copy, Debug)]
-struct Timing {
-    per_control: usize,
-    per_output: usize,
-    steps: usize,
+pub(crate) struct Timing {
+    pub(crate) per_control: usize,
+    pub(crate) per_output: usize,
+    pub(crate) steps: usize,
     rows_per_window: u64,
 }
 
@@ -388,9 +388,35 @@ impl Simulation {
         Ok(row)
     }
 
+    /// Steps per control period and per row, and steps in all.
+    pub(crate) fn timing(&self) -> Timing {
+        self.timing
+    }
+
+    /// The stepper.
+    pub(crate) fn stepper(&self) -> &Stepper<RoadGenerator> {
+        &self.stepper
+    }
+
+    /// The stepper, to step (the lanes of [`crate::lanes`] step several runs together).
+    pub(crate) fn stepper_mut(&mut self) -> &mut Stepper<RoadGenerator> {
+        &mut self.stepper
+    }
+
+    /// The command held since the last control tick.
+    pub(crate) fn command(&self) -> f64 {
+        self.command
+    }
+
+    /// Adds the row due now to the metrics (a metrics-only run's recording).
+    #[inline]
+    pub(crate) fn record_metrics(&mut self) {
+        self.stepper.add_metrics(self.command, &mut self.metrics);
+    }
+
     /// The control tick due now: measure, update the controller, hold its command.
     #[inline]
-    fn tick(&mut self) -> Result<()> {
+    pub(crate) fn tick(&mut self) -> Result<()> {
         let truth = if self.reads_acceleration {
             self.stepper.truth(self.command)
         } else {
@@ -431,7 +457,7 @@ impl Simulation {
                     self.metrics.add(&row);
                     observer.observe(&row);
                 } else {
-                    self.stepper.add_metrics(self.command, &mut self.metrics);
+                    self.record_metrics();
                 }
             }
             self.to_control = self.to_control.wrapping_sub(1);

@@ -92,6 +92,12 @@ impl<R: Excitation> Stepper<R> {
         Ok(())
     }
 
+    /// The road's next grid sample, for a loop that steps the plant itself.
+    #[inline]
+    pub(crate) fn next_road_sample(&mut self) -> f64 {
+        self.road.next_sample()
+    }
+
     /// Starts a new stretch of road from its first sample, stepped in steps of `h`, keeping the
     /// state; the step count and [`Stepper::time`] start again from 0. (The FMU does this at each
     /// communication step, its road being an input.)
@@ -134,6 +140,13 @@ impl<R> Stepper<R> {
     /// The state, to change (the FMU's damper takes the motion from its inputs).
     pub fn state_mut(&mut self) -> &mut State {
         &mut self.state
+    }
+
+    /// After `n` steps taken outside ([`crate::lanes`]): the state, the road sample now.
+    pub(crate) fn set_after_steps(&mut self, state: State, road_now: f64, n: u64) {
+        self.state = state;
+        self.road_now = road_now;
+        self.k += n;
     }
 
     /// The road displacement at the current grid point, m.

@@ -1,0 +1,166 @@
+//! Runs stepped together in SIMD lanes give each run's scalar results bit for bit: every
+//! controller kind, every road kind, every driver mode and kernel, noisy and delayed sensors,
+//! lanes that fail (diverge, are rejected, end with non-finite metrics) among lanes that run on.
+
+use magdamp_core::lanes::{compatible, simulate_lanes, LANES};
+use magdamp_core::{simulate, Scenario};
+use std::path::Path;
+
+/// A 1-s variant of the paper preset with `extra` TOML laid over it.
+fn scenario(extra: &str, seed: u64) -> Scenario {
+    let text = format!(
+        "name = \"lane\"\npreset = \"paper\"\n[simulation]\nduration = \"1 s\"\nseed = {seed}\n{extra}\n"
+    );
+    magdamp_scenario::from_toml_str(&text, "lanes.toml", Path::new("."))
+        .unwrap_or_else(|e| panic!("{e:#}\n{text}"))
+}
+
+/// The scalar engine's result of each scenario, as text that shows every bit (`{:?}` of an
+/// `f64` is its shortest round trip; errors by their message).
+fn scalar(scenarios: &[Scenario]) -> Vec<String> {
+    scenarios
+        .iter()
+        .map(|s| match simulate(s, &mut ()) {
+            Ok(summary) => format!("{summary:?}"),
+            Err(e) => format!("error: {e}"),
+        })
+        .collect()
+}
+
+fn lanes(scenarios: &[Scenario]) -> Vec<String> {
+    simulate_lanes(scenarios)
+        .into_iter()
+        .map(|r| match r {
+            Ok(summary) => format!("{summary:?}"),
+            Err(e) => format!("error: {e}"),
+        })
+        .collect()
+}
+
+fn assert_same(what: &str, scenarios: &[Scenario]) {
+    let (a, b) = (scalar(scenarios), lanes(scenarios));
+    for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert_eq!(x, y, "{what}: lane {i} differs from its scalar run");
+    }
+}
+
+const ROADS: [&str; 8] = [
+    "[road]\nkind = \"iso8608\"\nclass = \"D\"\nspeed = \"10 m/s\"",
+    "[road]\nkind = \"iso8608\"\nclass = \"C\"\nspeed = \"20 m/s\"\nmethod = \"harmonic\"\nharmonics = 40",
+    "[road]\nkind = \"white-noise\"\npower = \"0.1 mm^2*s\"\nsample_time = \"10 ms\"\nlimit = \"4 mm\"\ncutoff = \"20 Hz\"",
+    "[road]\nkind = \"sine\"\namplitude = \"4 mm\"\nfrequency = \"1.5 Hz\"",
+    "[road]\nkind = \"bump\"\nheight = \"30 mm\"\nlength = \"0.5 m\"\nspeed = \"2 m/s\"\nstart = \"0.2 s\"",
+    "[road]\nkind = \"trapezoid\"\nheight = \"20 mm\"\nramp_length = \"0.2 m\"\ntop_length = \"0.5 m\"\nspeed = \"2 m/s\"",
+    "[road]\nkind = \"step\"\nheight = \"10 mm\"\nstart = \"0.2 s\"",
+    "[road]\nkind = \"sine\"\namplitude = \"60 mm\"\nfrequency = \"3 Hz\"",
+];
+
+const CONTROLLERS: [&str; 9] = [
+    "[controller]\nkind = \"passive\"",
+    "[controller]\nkind = \"constant\"\nvalue = 0.2",
+    "[controller]\nkind = \"pid\"\nkp = -500.0\nkd = 100.0\nderivative_filter = \"5 ms\"",
+    "[controller]\nkind = \"pid\"\nmeasure = \"deflection\"\nkp = 500.0\nki = 20.0\nkd = 10.0",
+    "[controller]\nkind = \"skyhook\"\nsky_damping = 2000.0",
+    "[controller]\nkind = \"groundhook\"\nground_damping = 1000.0",
+    "[controller]\nkind = \"hybrid\"\nsky_damping = 2000.0\nground_damping = 500.0",
+    "[controller]\nkind = \"lqr\"\nforce_scale = \"10 N\"\nacceleration_scale = \"1 m/s^2\"\ndeflection_scale = \"10 mm\"",
+    "[controller]\nkind = \"scheduled\"\nwindow = \"0.2 s\"\nthresholds = [0.001]\nlevels = [0.0, 0.2]",
+];
+
+const DRIVERS: [&str; 4] = [
+    "", // the preset's current mode without lag
+    "[driver]\nmode = \"current\"\nmax_voltage = \"24 V\"\nmax_current = \"10 A\"\ntime_constant = \"25 ms\"",
+    "[driver]\nmode = \"voltage\"\nmax_voltage = \"24 V\"\nmax_current = \"10 A\"",
+    "[driver]\nmode = \"force\"\nmax_voltage = \"24 V\"\nmax_current = \"10 A\"\nmax_force = \"200 N\"",
+];
+
+/// Every road kind in one group of lanes (their roads differ, their plant does not), for every
+/// controller: seeds differ too.
+#[test]
+fn every_road_and_controller_matches_the_scalar_engine() {
+    for controller in CONTROLLERS {
+        let group: Vec<Scenario> = ROADS
+            .iter()
+            .enumerate()
+            .map(|(i, road)| scenario(&format!("{controller}\n{road}"), 1 + i as u64))
+            .collect();
+        assert!(group.windows(2).all(|w| compatible(&w[0], &w[1])));
+        assert_eq!(group.len(), LANES);
+        assert_same(controller, &group);
+    }
+}
+
+/// Every driver kernel (current with and without lag, voltage, force), with noisy, quantised
+/// and delayed sensors, over more runs than lanes (a full group and a partial one).
+#[test]
+fn every_driver_mode_with_noisy_delayed_sensors_matches() {
+    let sensors = "[sensors]\nquantization = \"10 um\"\nnoise = \"20 um\"\nlatency_ticks = 2\nacceleration_noise = 0.01\nacceleration_quantization = 0.001";
+    for driver in DRIVERS {
+        let controller = if driver.contains("force") {
+            "[controller]\nkind = \"skyhook\"\nsky_damping = 2000.0"
+        } else {
+            CONTROLLERS[2]
+        };
+        let group: Vec<Scenario> = (0..LANES as u64 + 3)
+            .map(|seed| {
+                let road = ROADS[(seed % 3) as usize];
+                scenario(&format!("{driver}\n{sensors}\n{controller}\n{road}"), seed)
+            })
+            .collect();
+        assert_same(driver, &group);
+    }
+}
+
+/// Lanes sharing one deterministic road (its samples taken once) with different gains.
+#[test]
+fn lanes_on_one_sine_road_match() {
+    let group: Vec<Scenario> = (0..LANES)
+        .map(|i| {
+            scenario(
+                &format!(
+                    "[driver]\nmode = \"voltage\"\nmax_voltage = \"24 V\"\nmax_current = \"10 A\"\n[controller]\nkind = \"pid\"\nkp = {}\nkd = 1000.0\n{}",
+                    -5000.0 - 100.0 * i as f64,
+                    ROADS[3]
+                ),
+                1,
+            )
+        })
+        .collect();
+    assert_same("one sine road", &group);
+}
+
+/// A lane whose state stops being finite mid-run (a road of 1e307 m), one the model rejects,
+/// and one whose metrics overflow: each ends with the scalar run's error, at the same time,
+/// while the lanes around them run on to the scalar results.
+#[test]
+fn failing_lanes_leave_their_neighbours_alone() {
+    let ok = |seed| scenario(ROADS[0], seed);
+    let diverging = scenario(
+        "[road]\nkind = \"sine\"\namplitude = 1e307\nfrequency = \"1.5 Hz\"",
+        1,
+    );
+    // The reader would refuse this latency; the model refuses it too, when the run is built.
+    let mut rejected = ok(6);
+    rejected.sensors.latency_ticks = 5000;
+    let overflowing = scenario(
+        "[road]\nkind = \"sine\"\namplitude = 1e150\nfrequency = \"1.5 Hz\"",
+        1,
+    );
+    let group = vec![
+        ok(1),
+        diverging.clone(),
+        ok(2),
+        rejected,
+        ok(3),
+        overflowing,
+        ok(4),
+        diverging,
+        ok(5),
+    ];
+    let expected = scalar(&group);
+    assert!(expected[1].starts_with("error:"), "{}", expected[1]);
+    assert!(expected[3].starts_with("error:"), "{}", expected[3]);
+    assert!(expected[5].starts_with("error:"), "{}", expected[5]);
+    assert!(!expected[0].starts_with("error:"));
+    assert_eq!(lanes(&group), expected);
+}
