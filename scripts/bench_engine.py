@@ -31,8 +31,11 @@ are printed:
     python3 scripts/bench_engine.py --repeats 9 --runs 200
     python3 scripts/bench_engine.py --no-build   # reuse the built binaries
 
+`magdamp sweep` steps its runs in SIMD lanes (``magdamp_core::lanes``), so (4) is the SIMD engine's
+throughput per core against the scalar C loop; the instruction set it chose is printed.
+
 The machine this runs on may be shared: the figures are minima and medians of interleaved rounds
-and `uptime` is printed at the start and the end. There is no SIMD batch engine; its row says so.
+and `uptime` is printed at the start and the end.
 """
 
 from __future__ import annotations
@@ -313,12 +316,9 @@ def main(argv: list[str] | None = None) -> int:
     ratio_row("magdamp run, 1 ms rows (CPU) / C loop", "run1", 1.6)
     # Throughput per core: C run-steps per second over the sweep's, inverted so that higher is better.
     one_min, one_med = stats(m["one"])
-    rows.append((f"sweep 1 thread ({args.runs} runs, CPU): C / sweep per step", f"{c_min / one_min:.2f}x",
+    rows.append((f"SIMD sweep, 1 thread ({args.runs} runs, CPU): C / sweep", f"{c_min / one_min:.2f}x",
                  f"{c_med / one_med:.2f}x", f"{one_min:.1f} / {one_med:.1f} ns/run-step",
                  ">= 4x", c_min / one_min >= 4))
-    # No SIMD batch engine is built: say so rather than leave the target out.
-    rows.append(("SIMD batch engine / C loop, per core", "-", "-", "not built (scalar lanes only)",
-                 ">= 4x", False))
     speedup = [t / o for o, t in zip(m["one_rate"], m["two_rate"])]
     s_max, s_med = max(speedup), statistics.median(speedup)
     rows.append(("two threads / one, run-phase throughput", f"{s_max:.2f}x", f"{s_med:.2f}x",
@@ -341,6 +341,7 @@ def main(argv: list[str] | None = None) -> int:
 
     print(f"\nuptime at the start: {load_start}")
     print(f"uptime at the end:   {uptime()}")
+    print(f"SIMD lanes: {check_output([str(engine_bin), 'isa']).strip()}")
     print(f"C loop: gcc {gcc_version} {' '.join(CFLAGS)}: {c_min:.1f} ns/step (min), "
           f"{c_med:.1f} (median) over {args.repeats} rounds; {steps} steps a run")
     print(f"machine: {os.cpu_count()} cores; load average {os.getloadavg()[0]:.2f} at the end "

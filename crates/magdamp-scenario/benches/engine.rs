@@ -4,6 +4,7 @@
 //! engine params SCENARIO        # the scenario's SI parameters, one `name value` a line
 //! engine time SCENARIO REPEATS  # REPEATS runs of magdamp_core::simulate(.., &mut ()); prints the
 //!                               # fastest in ns and the summary's metrics as JSON
+//! engine isa                    # the SIMD lanes and the instruction set they use here
 //! ```
 //!
 //! `params` feeds the hand-written C loop (`scripts/bench_engine_limit.c`) the very values the
@@ -116,7 +117,17 @@ fn run() -> Result<(), String> {
             println!("{json}");
             Ok(())
         }
-        _ => Err("usage: engine params SCENARIO | engine time SCENARIO REPEATS".into()),
+        ["isa"] => {
+            println!(
+                "{} lanes, {}",
+                magdamp_core::lanes::LANES,
+                magdamp_core::lanes::instruction_set()
+            );
+            Ok(())
+        }
+        _ => {
+            Err("usage: engine params SCENARIO | engine time SCENARIO REPEATS | engine isa".into())
+        }
     }
 }
 
