@@ -180,15 +180,7 @@ fn step_block(lanes: &mut [Lane], n: usize, shared_road: bool) {
             }
         }
         let plant = lanes[0].sim.stepper().plant();
-        step_all(Block {
-            plant,
-            kernel,
-            y: &mut y,
-            start: &road,
-            end: &next,
-            command: &command,
-            h,
-        });
+        step_all(plant, kernel, &mut y, &road, &next, &command, h);
         road = next;
         // A sum of finite values is finite: one test for the usual case (as State::non_finite).
         let k = k0 + i as u64 + 1;
@@ -224,68 +216,96 @@ fn lane_state(y: &Soa, l: usize) -> State {
     }
 }
 
-/// One RK4 step of every lane: the plant, its kernel, the states, each lane's road at the start
-/// and the end of the step and its held command, the step.
-struct Block<'a> {
-    plant: &'a Plant,
+/// One RK4 step of every lane, with the loop over the lanes compiled for the widest vectors the
+/// CPU has.
+fn step_all(
+    plant: &Plant,
     kernel: Kernel,
-    y: &'a mut Soa,
-    start: &'a [f64; LANES],
-    end: &'a [f64; LANES],
-    command: &'a [f64; LANES],
+    y: &mut Soa,
+    start: &[f64; LANES],
+    end: &[f64; LANES],
+    command: &[f64; LANES],
     h: f64,
-}
-
-/// Steps `b`, with the loop over the lanes compiled for the widest vectors the CPU has.
-fn step_all(b: Block) {
+) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU has AVX-512F, checked just above.
-            return unsafe { step_all_avx512(b) };
+            return unsafe { step_all_avx512(plant, kernel, y, start, end, command, h) };
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
-            return unsafe { step_all_avx2(b) };
+            return unsafe { step_all_avx2(plant, kernel, y, start, end, command, h) };
         }
     }
-    step_all_generic(b)
+    step_all_generic(plant, kernel, y, start, end, command, h)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn step_all_avx512(b: Block) {
-    step_all_generic(b)
+unsafe fn step_all_avx512(
+    plant: &Plant,
+    kernel: Kernel,
+    y: &mut Soa,
+    start: &[f64; LANES],
+    end: &[f64; LANES],
+    command: &[f64; LANES],
+    h: f64,
+) {
+    step_all_generic(plant, kernel, y, start, end, command, h)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn step_all_avx2(b: Block) {
-    step_all_generic(b)
+unsafe fn step_all_avx2(
+    plant: &Plant,
+    kernel: Kernel,
+    y: &mut Soa,
+    start: &[f64; LANES],
+    end: &[f64; LANES],
+    command: &[f64; LANES],
+    h: f64,
+) {
+    step_all_generic(plant, kernel, y, start, end, command, h)
 }
 
 /// The kernel is matched once, so each arm's loop over the lanes holds one straight-line step.
 #[inline(always)]
-fn step_all_generic(b: Block) {
-    match b.kernel {
-        Kernel::Current => lanes_as(Kernel::Current, b),
-        Kernel::CurrentLag => lanes_as(Kernel::CurrentLag, b),
-        Kernel::Voltage => lanes_as(Kernel::Voltage, b),
-        Kernel::Force => lanes_as(Kernel::Force, b),
+fn step_all_generic(
+    plant: &Plant,
+    kernel: Kernel,
+    y: &mut Soa,
+    start: &[f64; LANES],
+    end: &[f64; LANES],
+    command: &[f64; LANES],
+    h: f64,
+) {
+    match kernel {
+        Kernel::Current => lanes_as(plant, Kernel::Current, y, start, end, command, h),
+        Kernel::CurrentLag => lanes_as(plant, Kernel::CurrentLag, y, start, end, command, h),
+        Kernel::Voltage => lanes_as(plant, Kernel::Voltage, y, start, end, command, h),
+        Kernel::Force => lanes_as(plant, Kernel::Force, y, start, end, command, h),
     }
 }
 
 #[inline(always)]
-fn lanes_as(kernel: Kernel, b: Block) {
-    let y = b.y;
+fn lanes_as(
+    plant: &Plant,
+    kernel: Kernel,
+    y: &mut Soa,
+    start: &[f64; LANES],
+    end: &[f64; LANES],
+    command: &[f64; LANES],
+    h: f64,
+) {
     for l in 0..LANES {
         let mut state = lane_state(y, l);
         let input = StepInput {
-            road_start: b.start[l],
-            road_end: b.end[l],
-            command: b.command[l],
+            road_start: start[l],
+            road_end: end[l],
+            command: command[l],
         };
-        b.plant.step_as(kernel, &mut state, &input, b.h);
+        plant.step_as(kernel, &mut state, &input, h);
         [y[0][l], y[1][l], y[2][l], y[3][l], y[4][l]] = [
             state.body_disp,
             state.wheel_disp,
