@@ -75,6 +75,10 @@ struct Lane {
 
 /// Runs compatible scenarios (at most [`LANES`]) side by side.
 fn run_group(group: &[Scenario]) -> Vec<Result<Summary>> {
+    if let [alone] = group {
+        // One run has no lanes to share: the scalar loop is faster than one lane of eight.
+        return vec![crate::simulate(alone, &mut ())];
+    }
     let mut results: Vec<Option<Result<Summary>>> = Vec::with_capacity(group.len());
     let mut lanes = Vec::with_capacity(group.len());
     let mut slots = Vec::with_capacity(group.len());
