@@ -6,11 +6,12 @@
 //! prefix), then `power_w.mean_electrical`, `power_w.mean_coil_loss`, the ISO 2631-1 comfort
 //! metrics `comfort.wk_rms_m_s2`, `comfort.vdv_m_s1_75` (empty where the summary has none: output
 //! rate below 100 Hz), then any block the summary gains later, so new metrics reach the sweep
-//! without a change here.
+//! without a change here. A sweep run against passive adds the reductions against the passive
+//! twin ([`reduction_names`]) after them.
 
 use crate::spec::{si_value, ColumnKind, SweepSpec};
 use magdamp_core::metrics::MetricsAccumulator;
-use magdamp_core::Summary;
+use magdamp_core::{Comparison, Summary};
 use magdamp_scenario::number::FloatText;
 use serde_json::Value as Json;
 
@@ -183,13 +184,62 @@ fn json_metric_values(summary: &Summary) -> Vec<Option<f64>> {
         .collect()
 }
 
+/// The whole-run metrics whose reduction against the passive twin `--against-passive` adds.
+const REDUCED: [&str; 4] = [
+    "body_disp_m",
+    "body_acc_m_s2",
+    "deflection_m",
+    "tire_force_n",
+];
+/// The statistics of each, as in `comparison.json`'s `reduction_percent.whole`.
+const REDUCED_STATS: [&str; 4] = ["rms", "peak", "trough", "peak_to_valley"];
+
+/// The columns `--against-passive` adds after the metrics: `reduction_pct.body_disp_m.rms`, …,
+/// `reduction_pct.tire_force_n.peak_to_valley`, each `100 (|passive| − |run|) / |passive|`
+/// against the passive twin of the same point on the same seed (positive is better).
+pub fn reduction_names() -> Vec<String> {
+    REDUCED
+        .iter()
+        .flat_map(|m| {
+            REDUCED_STATS
+                .iter()
+                .map(move |s| format!("reduction_pct.{m}.{s}"))
+        })
+        .collect()
+}
+
+/// The reductions of a comparison in the order of [`reduction_names`] (`None` where the passive
+/// value is zero).
+pub fn reduction_values(c: &Comparison) -> Vec<Option<f64>> {
+    let w = &c.reduction_percent.whole;
+    [
+        &w.body_disp_m,
+        &w.body_acc_m_s2,
+        &w.deflection_m,
+        &w.tire_force_n,
+    ]
+    .iter()
+    .flat_map(|r| [r.rms, r.peak, r.trough, r.peak_to_valley])
+    .map(|v| v.filter(|x| x.is_finite()))
+    .collect()
+}
+
+/// The metric columns of a sweep: the summary's, then the reductions if it runs against passive.
+pub fn metric_columns(spec: &SweepSpec) -> Vec<String> {
+    let mut m: Vec<String> = metric_names().to_vec();
+    if spec.against_passive {
+        m.extend(reduction_names());
+    }
+    m
+}
+
 /// The whole header of `runs.csv`.
 pub fn header(spec: &SweepSpec) -> Vec<String> {
     let mut h: Vec<String> = LEAD.iter().map(|s| s.to_string()).collect();
     h.extend(spec.axes.iter().map(|a| a.key.clone()));
     h.push("seed".into());
     h.push("status".into());
-    h.extend(metric_names().iter().cloned());
+    h.extend(metric_columns(spec));
     h.push("error".into());
     h
 }

@@ -2,10 +2,10 @@
 //! one counter, and a collector that hands the results on strictly in run order (a small reorder
 //! buffer holds the few that finish early). Output therefore does not depend on the thread count.
 
-use crate::columns::{axis_cell, metric_names, metric_values, one_line};
+use crate::columns::{axis_cell, metric_columns, metric_values, one_line, reduction_values};
 use crate::error::{Result, SweepError};
 use crate::plan::{Plan, RunId, Shard};
-use magdamp_core::{simulate, Scenario};
+use magdamp_core::{simulate, Comparison, Scenario};
 use magdamp_scenario::number::FloatText;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -43,7 +43,10 @@ impl RunResult {
             }
             Err(message) => {
                 r.push("error".into());
-                r.extend(std::iter::repeat_n(String::new(), metric_names().len()));
+                r.extend(std::iter::repeat_n(
+                    String::new(),
+                    metric_columns(&plan.spec).len(),
+                ));
                 r.push(one_line(message));
             }
         }
@@ -148,15 +151,33 @@ pub fn run_one(plan: &Plan, id: RunId, cache: &mut ScenarioCache) -> RunResult {
         Ok((seed, s)) => RunResult {
             id,
             seed,
-            outcome: unpanicked(|| simulate(&s, &mut ())).and_then(outcome),
+            outcome: if plan.spec.against_passive {
+                unpanicked(|| against_passive(&s)).and_then(|r| r)
+            } else {
+                unpanicked(|| simulate(&s, &mut ())).and_then(outcome)
+            },
         },
     }
+}
+
+/// The run's metrics, then its reductions against its passive twin on the same seed, as
+/// `magdamp compare` runs it (`--against-passive`).
+fn against_passive(s: &Scenario) -> std::result::Result<Vec<Option<f64>>, String> {
+    let summary = simulate(s, &mut ()).map_err(|e| e.to_string())?;
+    let mut values = metric_values(&summary);
+    let passive = simulate(&s.passive(), &mut ()).map_err(|e| format!("the passive twin: {e}"))?;
+    values.extend(reduction_values(&Comparison::new(passive, summary)));
+    Ok(values)
 }
 
 /// Runs several variants, metrics only: [`run_one`] for each, with the runs that share their
 /// plant and timing stepped together in SIMD lanes ([`magdamp_core::lanes`]; the same numbers).
 /// A panic among the lanes sends each of their runs through [`run_one`] alone.
 pub fn run_many(plan: &Plan, ids: &[RunId], cache: &mut ScenarioCache) -> Vec<RunResult> {
+    if plan.spec.against_passive {
+        // Each run with its passive twin: one at a time.
+        return ids.iter().map(|id| run_one(plan, *id, cache)).collect();
+    }
     let mut results: Vec<Option<RunResult>> = Vec::with_capacity(ids.len());
     let mut ready = Vec::with_capacity(ids.len());
     let mut scenarios = Vec::with_capacity(ids.len());

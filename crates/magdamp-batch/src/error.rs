@@ -75,6 +75,15 @@ pub enum SweepError {
         /// What the system said.
         message: String,
     },
+    /// The sweep was asked to stop ([`crate::interrupt`]: Ctrl-C) after `done` of its `runs`;
+    /// every row written is whole, so `--resume` continues it.
+    #[error("interrupted after {done} of {runs} runs")]
+    Interrupted {
+        /// Runs in `runs.csv` when it stopped.
+        done: u64,
+        /// Runs of the shard.
+        runs: u64,
+    },
 }
 
 impl Classify for SweepError {
@@ -83,7 +92,7 @@ impl Classify for SweepError {
     /// runs). A failed run: a file that cannot be read or written on the way.
     fn fault(&self) -> Fault {
         match self {
-            SweepError::Io { .. } => Fault::Failed,
+            SweepError::Io { .. } | SweepError::Interrupted { .. } => Fault::Failed,
             SweepError::Base { source, .. } | SweepError::BadVariant { source, .. } => {
                 source.fault()
             }

@@ -41,9 +41,11 @@ pub mod summary;
 pub use engine::{execute, max_threads, pool, run_one, RunResult, ScenarioCache, THREADS_PER_CORE};
 pub use error::{fault_of, Result, SweepError};
 pub use manifest::{Manifest, ManifestAxis, ManifestShard};
-pub use plan::{Plan, RunId, Shard};
+pub use plan::{Plan, PointWarnings, RunId, Shard};
 pub use spec::{parse as parse_spec, Axis, Base, ColumnKind, Sampling, Seeds, SweepSpec};
-pub use store::{merge, run_sweep, MergeReport, Progress, Report, SweepFiles, SweepOptions};
+pub use store::{
+    interrupt, merge, run_sweep, MergeReport, Progress, Report, SweepFiles, SweepOptions,
+};
 
 /// Reads a sweep file from disk.
 pub fn load_spec(path: &std::path::Path) -> Result<SweepSpec> {

@@ -69,6 +69,17 @@ impl Shard {
     }
 }
 
+/// The plausibility warnings of one grid point.
+#[derive(Clone, Debug)]
+pub struct PointWarnings {
+    /// The grid point.
+    pub point: u64,
+    /// Its axis values, `key = value, …`.
+    pub values: String,
+    /// What the scenario reader warns about.
+    pub warnings: Vec<magdamp_scenario::Warning>,
+}
+
 /// The full list of runs: grid points × seeds, in order (the first axis slowest, seeds fastest).
 #[derive(Clone, Debug)]
 pub struct Plan {
@@ -258,6 +269,29 @@ impl Plan {
                 .checked_add(seed_index)
                 .ok_or_else(|| format!("simulation.seed {own} + {seed_index} overflows")),
         }
+    }
+
+    /// The plausibility warnings of the grid points (a bare number far outside what its key takes
+    /// in a quarter car, `magnet.static_gap = 15` read as 15 m): for each point that has any, the
+    /// point, its axis values and the warnings. In point order; a point the reader rejects has
+    /// none here ([`Plan::validate`] reports it).
+    pub fn warnings(&self) -> Vec<PointWarnings> {
+        let mut found: Vec<PointWarnings> = (0..self.point_count())
+            .into_par_iter()
+            .filter_map(|slot| {
+                let point = self.point_at(slot);
+                let table = self.variant_table(point).ok()?;
+                let (_, warnings) =
+                    magdamp_scenario::from_table_with_warnings(table, &self.spec.base.dir).ok()?;
+                (!warnings.is_empty()).then(|| PointWarnings {
+                    point,
+                    values: self.describe(point),
+                    warnings,
+                })
+            })
+            .collect();
+        found.sort_by_key(|w| w.point);
+        found
     }
 
     /// Reads every grid point's scenario before anything runs. A point the scenario format

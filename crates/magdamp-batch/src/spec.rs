@@ -39,6 +39,9 @@ pub struct SweepSpec {
     pub seeds: Seeds,
     /// A random subset of the grid points, if asked for.
     pub samples: Option<Sampling>,
+    /// Each run also runs its passive twin on the same seed and its row holds the reductions
+    /// against it (`magdamp sweep --against-passive`).
+    pub against_passive: bool,
 }
 
 /// The scenario every variant starts from.
@@ -602,6 +605,7 @@ pub fn parse(text: &str, origin: &str, dir: &Path) -> Result<SweepSpec> {
         axes,
         seeds,
         samples,
+        against_passive: false,
     })
 }
 

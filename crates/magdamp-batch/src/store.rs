@@ -254,6 +254,19 @@ fn finish(files: &SweepFiles, manifest: &Manifest) -> Result<bool> {
 /// Rows of `runs.csv` written out together.
 const FLUSH_ROWS: u64 = 16;
 
+static INTERRUPT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Asks a running sweep to stop: the runs in progress finish, their rows are written, and
+/// [`run_sweep`] returns [`SweepError::Interrupted`]. Only an atomic store, so a signal handler
+/// (Ctrl-C) may call it.
+pub fn interrupt() {
+    INTERRUPT.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
+fn interrupted() -> bool {
+    INTERRUPT.load(std::sync::atomic::Ordering::SeqCst)
+}
+
 /// Runs `plan` (its `options.shard`) into `dir`. Every grid point is read first; a sweep file
 /// the scenario format rejects fails here and nothing is written.
 pub fn run_sweep(
@@ -330,10 +343,18 @@ pub fn run_sweep(
         writer
             .write_record(result.record(plan))
             .map_err(|e| io_error(&files.csv, e))?;
-        if (pos + 1) % FLUSH_ROWS == 0 || pos + 1 == runs {
+        let stop = interrupted() && pos + 1 < runs;
+        if (pos + 1) % FLUSH_ROWS == 0 || pos + 1 == runs || stop {
             writer.flush().map_err(|e| io_error(&files.csv, e))?;
         }
         progress.advance(failed);
+        if stop {
+            // Asked to stop (Ctrl-C): every row handed over is written and flushed.
+            return Err(SweepError::Interrupted {
+                done: pos + 1,
+                runs,
+            });
+        }
         Ok(())
     })?;
     let elapsed = started.elapsed();

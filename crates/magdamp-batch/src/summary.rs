@@ -47,7 +47,15 @@ fn emit(
     for (i, name) in manifest.metrics().iter().enumerate() {
         let s = mean_ci95(&p.values[i]);
         if let (Some(s), 0) = (&s, p.errors) {
-            let better = best[i].as_ref().is_none_or(|b| s.mean.abs() < b.mean.abs());
+            // The best point of a metric is the smallest in magnitude; of a reduction against
+            // passive, the largest.
+            let better = best[i].as_ref().is_none_or(|b| {
+                if name.starts_with("reduction_pct.") {
+                    s.mean > b.mean
+                } else {
+                    s.mean.abs() < b.mean.abs()
+                }
+            });
             if better {
                 best[i] = Some(Best {
                     point: p.point,
@@ -167,7 +175,7 @@ pub fn write(csv_path: &Path, json_path: &Path, manifest: &Manifest) -> Result<(
             "runs": runs,
             "errors": errors,
             "points": points,
-            "best_rule": "per metric, the point with the smallest |mean| among points without errors (all metrics are less-is-better magnitudes)",
+            "best_rule": "per metric, the point with the smallest |mean| among points without errors (the metrics are less-is-better magnitudes); per reduction_pct.* column (against the passive twin), the largest mean",
             "best": best,
         });
         let tail = serde_json::to_string_pretty(&tail).map_err(|e| io_error(json_path, e))?;

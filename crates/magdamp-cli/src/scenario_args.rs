@@ -10,6 +10,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// `--strict` of the command line: plausibility warnings are errors (exit status 2).
 static STRICT: AtomicBool = AtomicBool::new(false);
 
+/// Whether warnings are errors (`--strict`).
+pub fn strict() -> bool {
+    STRICT.load(Ordering::Relaxed)
+}
+
 /// Makes warnings errors for the rest of the process (`--strict`).
 pub fn set_strict(strict: bool) {
     STRICT.store(strict, Ordering::Relaxed);

@@ -34,6 +34,10 @@ pub struct SweepArgs {
     /// Check the sweep file and print its plan; run nothing.
     #[arg(long)]
     check: bool,
+    /// Also run each point's passive twin on the same seed; each row gets the reductions
+    /// against it (`reduction_pct.*` columns, positive is better).
+    #[arg(long)]
+    against_passive: bool,
 }
 
 #[derive(Subcommand)]
@@ -147,7 +151,11 @@ pub fn execute(args: SweepArgs) -> Result<()> {
     let spec_path = args.spec.ok_or_else(|| {
         magdamp_scenario::BadInput::new("sweep", "give a sweep file (or `merge DIR…`)")
     })?;
-    let plan = Plan::new(load_spec(&spec_path)?)?;
+    let mut spec = load_spec(&spec_path)?;
+    spec.against_passive =
+        args.against_passive || resumes_against_passive(args.resume, args.out.as_deref());
+    let plan = Plan::new(spec)?;
+    point_warnings(&plan)?;
     let shard = args.shard.unwrap_or(Shard::WHOLE);
     if args.check {
         magdamp_batch::pool(args.threads)?.install(|| plan.validate())?;
@@ -163,9 +171,20 @@ pub fn execute(args: SweepArgs) -> Result<()> {
         resume: args.resume,
         overwrite: args.overwrite,
     };
-    let report = {
+    stop_on_ctrl_c()?;
+    let result = {
         let mut bar = Bar::new();
-        run_sweep(&plan, &out, &options, &mut bar)?
+        run_sweep(&plan, &out, &options, &mut bar)
+    };
+    let report = match result {
+        Err(magdamp_batch::SweepError::Interrupted { done, runs }) => {
+            eprintln!(
+                "magdamp: interrupted after {done} of {runs} runs; every row written is whole. Continue with:\n  {}",
+                resume_command(&spec_path, &out, plan.spec.against_passive, shard, args.threads)
+            );
+            std::process::exit(INTERRUPTED);
+        }
+        other => other?,
     };
     let secs = report.elapsed.as_secs_f64();
     let rate = if secs > 0.0 {
@@ -201,6 +220,126 @@ pub fn execute(args: SweepArgs) -> Result<()> {
     Ok(())
 }
 
+/// Most grid points named per warning; the rest are counted.
+const NAMED_POINTS: usize = 5;
+
+/// The plausibility warnings of the grid points on stderr, each naming its points (a warning
+/// every point shares, from the base scenario or `[set]`, once); with `--strict` the first is an
+/// error naming its point (exit status 2).
+fn point_warnings(plan: &Plan) -> Result<()> {
+    let found = plan.warnings();
+    if crate::scenario_args::strict() {
+        if let Some(p) = found.first() {
+            let w = &p.warnings[0];
+            return Err(magdamp_scenario::ScenarioError::Implausible {
+                key: w.key.clone(),
+                message: format!("grid point {} ({}): {}", p.point, p.values, w.message),
+            }
+            .into());
+        }
+        return Ok(());
+    }
+    // Messages in first-seen order, each with the points that have it.
+    let mut by_message: Vec<(&str, Vec<&magdamp_batch::PointWarnings>)> = Vec::new();
+    for p in &found {
+        for w in &p.warnings {
+            match by_message
+                .iter_mut()
+                .find(|(m, _)| *m == w.message.as_str())
+            {
+                Some((_, points)) => points.push(p),
+                None => by_message.push((w.message.as_str(), vec![p])),
+            }
+        }
+    }
+    for (message, points) in by_message {
+        if points.len() as u64 == plan.point_count() {
+            eprintln!("magdamp: warning: every grid point: {message}");
+            continue;
+        }
+        for p in points.iter().take(NAMED_POINTS) {
+            eprintln!(
+                "magdamp: warning: grid point {} ({}): {message}",
+                p.point, p.values
+            );
+        }
+        if points.len() > NAMED_POINTS {
+            eprintln!(
+                "magdamp: warning: … and {} more grid points: {message}",
+                points.len() - NAMED_POINTS
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The exit status of a sweep stopped by Ctrl-C: 130, the shell's 128 + SIGINT.
+pub const INTERRUPTED: i32 = 130;
+
+/// Ctrl-C asks the sweep to stop after the runs in progress (their rows are written whole); a
+/// second Ctrl-C ends the process at once (status 130; the rows written are still whole).
+fn stop_on_ctrl_c() -> Result<()> {
+    #[cfg(unix)]
+    {
+        use signal_hook::consts::SIGINT;
+        use std::sync::atomic::AtomicBool;
+        use std::sync::Arc;
+        let again = Arc::new(AtomicBool::new(false));
+        signal_hook::flag::register_conditional_shutdown(SIGINT, INTERRUPTED, Arc::clone(&again))?;
+        signal_hook::flag::register(SIGINT, again)?;
+        // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
+        unsafe {
+            signal_hook::low_level::register(SIGINT, magdamp_batch::interrupt)?;
+        }
+    }
+    Ok(())
+}
+
+/// A path as a shell word: quoted when it holds anything but plain characters.
+fn shell_word(text: &str) -> String {
+    let plain = |c: char| c.is_ascii_alphanumeric() || "/._-+=:,@%".contains(c);
+    if !text.is_empty() && text.chars().all(plain) {
+        text.to_string()
+    } else {
+        format!("'{}'", text.replace('\'', "'\\''"))
+    }
+}
+
+/// The command that continues an interrupted sweep.
+fn resume_command(
+    spec: &std::path::Path,
+    out: &std::path::Path,
+    against_passive: bool,
+    shard: Shard,
+    threads: usize,
+) -> String {
+    let mut c = format!(
+        "magdamp sweep {} --out {} --resume",
+        shell_word(&spec.to_string_lossy()),
+        shell_word(&out.to_string_lossy())
+    );
+    if against_passive {
+        c += " --against-passive";
+    }
+    if !shard.is_whole() {
+        c += &format!(" --shard {}/{}", shard.index, shard.count);
+    }
+    if threads > 0 {
+        c += &format!(" --threads {threads}");
+    }
+    c
+}
+
+/// Whether `--resume` continues a sweep that was started with `--against-passive` (its
+/// `sweep.json` lists the reduction columns): the flag need not be given again.
+fn resumes_against_passive(resume: bool, out: Option<&std::path::Path>) -> bool {
+    let (true, Some(out)) = (resume, out) else {
+        return false;
+    };
+    magdamp_batch::Manifest::read(&out.join("sweep.json"))
+        .is_ok_and(|m| m.columns.iter().any(|c| c.starts_with("reduction_pct.")))
+}
+
 fn print_plan(plan: &Plan, shard: Shard) {
     let spec = &plan.spec;
     println!("sweep \"{}\" on base {}", spec.name, spec.base.name);
@@ -227,6 +366,11 @@ fn print_plan(plan: &Plan, shard: Shard) {
         spec.seeds.len(),
         plan.run_count()
     );
+    if spec.against_passive {
+        println!(
+            "  each run also against its passive twin on the same seed (reduction_pct.* columns)"
+        );
+    }
     if !shard.is_whole() {
         println!(
             "  shard {}/{}: {} runs",

@@ -194,7 +194,12 @@ fn with_preset(top: Table) -> Result<Table> {
 /// (`preset = "…"` applied, every key checked). A sweep changes keys in such a table and builds
 /// each variant through here, so a variant is read as its own scenario file would be.
 pub fn from_table(top: Table, base_dir: &Path) -> Result<Scenario> {
-    Ok(parse::scenario(&with_preset(top)?, base_dir)?.0)
+    Ok(from_table_with_warnings(top, base_dir)?.0)
+}
+
+/// [`from_table`] with the reader's plausibility warnings ([`Source::read`]).
+pub fn from_table_with_warnings(top: Table, base_dir: &Path) -> Result<(Scenario, Vec<Warning>)> {
+    parse::scenario(&with_preset(top)?, base_dir)
 }
 
 /// A scenario file (or preset) as TOML, before it is read, with the overrides of the command
