@@ -247,7 +247,15 @@ fn value() -> impl Strategy<Value = String> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+    #![proptest_config({
+        // A fixed seed, so that every run of the suite tries the same cases
+        // (`PROPTEST_RNG_SEED=N` explores others).
+        let mut config = ProptestConfig::with_cases(300);
+        if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+            config.rng_seed = proptest::test_runner::RngSeed::Fixed(0x6d61_6764_616d_70);
+        }
+        config
+    })]
 
     /// Random values on random keys of the virtual rig and the AQMD configurations: parsing
     /// never panics, and every refusal is bad input that names the key it is about.

@@ -4,6 +4,7 @@
 
 use magdamp_scenario::{from_toml_str, ScenarioError};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use std::path::Path;
 
 /// `(section, key)` pairs of the paper preset and of the other road and controller kinds.
@@ -42,6 +43,32 @@ const KEYS: &[(&str, &str)] = &[
     ("road", "speed"),
     ("road", ""),
 ];
+
+/// The scenario's sections: a refusal names a key of one of them (`section.key`). A value can be
+/// refused under another key than the one it was given to: a spring too soft for the magnet is
+/// refused as `magnet.static_gap …: statically unstable`.
+const SECTIONS: &[&str] = &[
+    "simulation",
+    "vehicle",
+    "spring",
+    "damper",
+    "magnet",
+    "coil",
+    "driver",
+    "sensors",
+    "controller",
+    "road",
+];
+
+/// A fixed seed, so that every run of the suite tries the same cases (`PROPTEST_RNG_SEED=N`
+/// explores others).
+fn config(cases: u32) -> ProptestConfig {
+    let mut config = ProptestConfig::with_cases(cases);
+    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+        config.rng_seed = RngSeed::Fixed(0x6d61_6764_616d_70);
+    }
+    config
+}
 
 fn value() -> impl Strategy<Value = String> {
     let number = prop_oneof![
@@ -98,7 +125,7 @@ fn value() -> impl Strategy<Value = String> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+    #![proptest_config(config(400))]
 
     #[test]
     fn random_scenarios_never_panic_and_refusals_name_their_key(
@@ -129,7 +156,7 @@ proptest! {
             Err(e) => {
                 prop_assert!(!matches!(e, ScenarioError::Io { .. }), "{}", e);
                 let message = e.to_string();
-                let named = sections.iter().any(|(s, _)| message.starts_with(&format!("{s}.")))
+                let named = SECTIONS.iter().any(|s| message.starts_with(&format!("{s}.")))
                     || message.starts_with("preset")
                     || message.contains("controller.")
                     || message.contains("road.");
@@ -138,4 +165,21 @@ proptest! {
             }
         }
     }
+}
+
+#[test]
+fn a_spring_too_soft_for_the_magnet_is_refused_naming_a_key() {
+    // The case a random run of the fuzzer found: the refusal names `magnet.static_gap`.
+    let text = "preset = \"paper\"\n[spring]\nstiffness = 7.88e-225\n";
+    let message = match from_toml_str(text, "fuzz", Path::new(".")) {
+        Ok(scenario) => scenario.validate().err().map(|e| e.to_string()),
+        Err(e) => Some(e.to_string()),
+    }
+    .expect("a spring of 7.88e-225 N/m under the paper's magnet is refused");
+    assert!(
+        SECTIONS
+            .iter()
+            .any(|s| message.starts_with(&format!("{s}."))),
+        "{message}"
+    );
 }
