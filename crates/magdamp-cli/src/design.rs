@@ -32,7 +32,7 @@ pub struct DesignArgs {
     pub evaluations: Option<usize>,
 }
 
-const FILES: [&str; 9] = [
+const FILES: [&str; 11] = [
     "candidates.csv",
     "pareto.csv",
     "design.json",
@@ -42,6 +42,8 @@ const FILES: [&str; 9] = [
     "design_best_time.png",
     "design_best_psd.svg",
     "design_best_psd.png",
+    "design_best_coil.svg",
+    "design_best_coil.png",
 ];
 
 /// `DIR/journal.jsonl`: a header line with the study text, then one line per candidate.
@@ -145,14 +147,40 @@ impl magdamp_study::Progress for Bar {
     }
 }
 
+/// How fast the search ran.
+#[derive(Serialize)]
+struct Speed {
+    elapsed_s: f64,
+    /// CPU time of the search (all threads), s.
+    cpu_s: f64,
+    evaluations_per_s: f64,
+    run_steps_per_s_per_core: f64,
+    threads: usize,
+}
+
 #[derive(Serialize)]
 struct Report<'a> {
     #[serde(flatten)]
     summary: design::report::Summary<'a>,
-    elapsed_s: f64,
-    evaluations_per_s: f64,
-    run_steps_per_s_per_core: f64,
-    threads: usize,
+    #[serde(flatten)]
+    speed: &'a Speed,
+}
+
+/// CPU time of this process so far (user + system), s; 0 where it cannot be read.
+fn cpu_seconds() -> f64 {
+    #[cfg(unix)]
+    {
+        let mut usage = std::mem::MaybeUninit::<libc::rusage>::zeroed();
+        // SAFETY: getrusage fills the struct it is given; RUSAGE_SELF is always valid.
+        let rc = unsafe { libc::getrusage(libc::RUSAGE_SELF, usage.as_mut_ptr()) };
+        if rc == 0 {
+            // SAFETY: filled by the successful call above.
+            let u = unsafe { usage.assume_init() };
+            let t = |tv: libc::timeval| tv.tv_sec as f64 + tv.tv_usec as f64 * 1e-6;
+            return t(u.ru_utime) + t(u.ru_stime);
+        }
+    }
+    0.0
 }
 
 /// Runs `magdamp design`.
@@ -190,8 +218,10 @@ pub fn run(args: &DesignArgs) -> Result<()> {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     ));
     let clock = Instant::now();
+    let cpu_before = cpu_seconds();
     let result = design::run(&spec, evaluations, &mut journal, &bar)?;
     let elapsed = clock.elapsed().as_secs_f64();
+    let cpu = cpu_seconds() - cpu_before;
     let threads = rayon::current_num_threads();
     let evaluated = result.candidates.len() - result.resumed;
     let eps = evaluated as f64 / elapsed.max(1e-9);
@@ -202,16 +232,14 @@ pub fn run(args: &DesignArgs) -> Result<()> {
         .best
         .map(|b| design::verify(&spec, &result.candidates[b].values, &verify_seeds))
         .transpose()?;
-    let written = write(
-        &spec,
-        &args.out,
-        &result,
-        elapsed,
-        eps,
-        sps,
+    let speed = Speed {
+        elapsed_s: elapsed,
+        cpu_s: cpu,
+        evaluations_per_s: eps,
+        run_steps_per_s_per_core: sps,
         threads,
-        verification.as_deref(),
-    );
+    };
+    let written = write(&spec, &args.out, &result, &speed, verification.as_deref());
     // A failure while writing must not leave files that look like a whole result.
     written.inspect_err(|_| {
         let mut partial: Vec<PathBuf> = FILES.iter().map(|f| args.out.join(f)).collect();
@@ -232,9 +260,21 @@ pub fn run(args: &DesignArgs) -> Result<()> {
         result.pareto.len()
     );
     println!(
-        "  speed: {eps:.1} evaluations/s, {:.3e} run-steps/s per core ({threads} threads, {elapsed:.1} s)",
+        "  speed: {eps:.1} evaluations/s, {:.3e} run-steps/s per core ({threads} threads, {elapsed:.1} s wall)",
         sps
     );
+    if cpu > 0.0 {
+        println!(
+            "  CPU time {cpu:.1} s ({:.0} % of {threads} cores; {:.3e} run-steps per CPU second){}",
+            100.0 * cpu / (elapsed.max(1e-9) * threads as f64),
+            result.steps as f64 / cpu,
+            if cpu < 0.7 * elapsed * threads as f64 {
+                ": other work on the machine took the rest"
+            } else {
+                ""
+            }
+        );
+    }
     match result.best {
         None => println!("  no feasible candidate: see candidates.csv, column reason"),
         Some(b) => {
@@ -283,10 +323,7 @@ fn write(
     spec: &DesignSpec,
     out: &Path,
     result: &DesignResult,
-    elapsed: f64,
-    eps: f64,
-    sps: f64,
-    threads: usize,
+    speed: &Speed,
     verification: Option<&[design::RoadVerification]>,
 ) -> Result<()> {
     let all: Vec<&Candidate> = result.candidates.iter().collect();
@@ -315,10 +352,7 @@ fn write(
     }
     let report = Report {
         summary: design::report::summary(spec, result, verification),
-        elapsed_s: elapsed,
-        evaluations_per_s: eps,
-        run_steps_per_s_per_core: sps,
-        threads,
+        speed,
     };
     output::write_json(&out.join("design.json"), &report)?;
     magdamp_report::design::pareto_figure(spec, result)
@@ -327,6 +361,9 @@ fn write(
     if let Some(b) = result.best {
         for f in magdamp_report::design::best_figures(spec, &result.candidates[b], 0)? {
             f.save(out).with_context(|| format!("figure {}", f.id))?;
+        }
+        if let Some(f) = magdamp_report::design::coil_figure(spec, &result.candidates[b]) {
+            f.save(out).context("figure design_best_coil")?;
         }
     }
     Ok(())

@@ -269,3 +269,123 @@ fn bad_study_files_name_the_key_and_write_nothing() {
         assert!(!out.exists(), "{to}: something was written");
     }
 }
+
+const GEOMETRY: &str = r#"
+[study]
+name = "geometry"
+base = "paper"
+duration = "1 s"
+evaluations = 16
+population = 8
+quick_evaluations = 8
+seed = 2
+verify_seeds = 2
+
+[[road]]
+name = "paper"
+seeds = 1
+
+[variables]
+"coil.winding.inner_diameter" = { min = "20 mm", max = "30 mm" }
+"coil.winding.outer_diameter" = { min = "40 mm", max = "70 mm" }
+"coil.winding.length" = { min = "10 mm", max = "40 mm" }
+"coil.winding.wire" = { values = ["0.30 mm", "0.50 mm", "AWG 24"] }
+"magnet.grade" = { values = ["N35", "N52"] }
+"magnet.thickness" = { min = "3 mm", max = "10 mm" }
+"controller.kp" = { min = -20000, max = 0 }
+
+[constraints]
+max_mean_coil_power = "8 W"
+max_temperature_rise = "60 K"
+
+[objectives]
+maximise = ["body_disp_rms", "body_acc_rms"]
+"#;
+
+#[test]
+fn geometry_variables_give_the_winding_columns_the_rise_and_the_coil_drawing() {
+    let dir = TempDir::new().unwrap();
+    let spec = study(dir.path(), GEOMETRY);
+    let out = dir.path().join("out");
+    magdamp()
+        .arg("design")
+        .arg(&spec)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let (h, rows) = csv(&out.join("candidates.csv"));
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let (turns, rth, power, rise) = (
+        col("turns"),
+        col("thermal_resistance_k_per_w"),
+        col("mean_coil_power_w"),
+        col("temperature_rise_k"),
+    );
+    for r in &rows {
+        let n: f64 = r[turns].parse().unwrap();
+        assert!(n >= 1.0 && n.fract() == 0.0, "{n}");
+        let (k, p, t): (f64, f64, f64) = (
+            r[rth].parse().unwrap(),
+            r[power].parse().unwrap(),
+            r[rise].parse().unwrap(),
+        );
+        assert_eq!(t, k * p);
+    }
+    // A Pareto design reruns as a scenario whose [coil.winding] gives the turns of its row.
+    let pareto = json(&out.join("design.json"));
+    let first = &pareto["pareto"][0];
+    let file = out.join(first["file"].as_str().unwrap());
+    let shown = magdamp().arg("show").arg(&file).assert().success();
+    let text = String::from_utf8_lossy(&shown.get_output().stdout).to_string();
+    let row = rows
+        .iter()
+        .find(|r| r[0] == first["candidate"].to_string())
+        .unwrap();
+    assert!(
+        text.contains(&format!(
+            "magnet.turns = {}",
+            row[turns].trim_end_matches(".0")
+        )),
+        "{text}"
+    );
+    assert!(out.join("design_best_coil.svg").is_file());
+    assert!(out.join("design_best_coil.png").is_file());
+}
+
+#[test]
+fn bad_geometry_variables_exit_2_naming_the_key() {
+    let cases: [(&str, &str, &str); 3] = [
+        (
+            r#""0.30 mm", "0.50 mm", "AWG 24""#,
+            r#""0.31 mm""#,
+            "variables.\"coil.winding.wire\"",
+        ),
+        (
+            "[constraints]",
+            "\"magnet.turns\" = { min = 100, max = 200 }\n[constraints]",
+            "variables.\"magnet.turns\"",
+        ),
+        (
+            r#""coil.winding.length" = { min = "10 mm", max = "40 mm" }"#,
+            "",
+            "coil.winding.length",
+        ),
+    ];
+    let dir = TempDir::new().unwrap();
+    for (from, to, needle) in cases {
+        assert!(GEOMETRY.contains(from), "{from}");
+        let spec = study(dir.path(), &GEOMETRY.replacen(from, to, 1));
+        let out = dir.path().join("out");
+        let a = magdamp()
+            .arg("design")
+            .arg(&spec)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .code(2);
+        let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
+        assert!(err.contains(needle), "{to}: {err}");
+        assert!(!out.exists(), "{to}: something was written");
+    }
+}

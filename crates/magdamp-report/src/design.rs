@@ -271,3 +271,135 @@ pub fn best_figures(
     );
     Ok(vec![time, spectra])
 }
+
+/// The chosen design's coil and magnet circuit as an axial cross-section to scale (mm, both axes
+/// alike): the iron core, the bobbin tube, the winding window and the copper it holds, the air
+/// gap and the permanent magnet, with the winding's numbers. `None` when the study's candidates
+/// have no winding (a coil given by turns and resistance has no geometry to draw) or the
+/// candidate's winding does not resolve.
+pub fn coil_figure(spec: &DesignSpec, c: &Candidate) -> Option<Figure> {
+    let w = design::winding_of(spec, &c.values)?;
+    let props = &w.coil;
+    let window = props.design.window;
+    let m = &w.magnet;
+    let mm = 1e3;
+    let r_core = (m.core_area / std::f64::consts::PI).sqrt() * mm;
+    let (r_in, r_out) = (
+        0.5 * window.inner_diameter * mm,
+        0.5 * window.outer_diameter * mm,
+    );
+    let r_cu = 0.5 * props.winding_diameter * mm;
+    let length = window.length * mm;
+    let gap = m.static_gap * mm;
+    let r_pm = (m.pole_area / std::f64::consts::PI).sqrt() * mm;
+    let t_pm = m.thickness * mm;
+    // A closed outline of the rectangle [x0, x1] × [y0, y1], mirrored about the axis.
+    let rect = |x0: f64, x1: f64, y0: f64, y1: f64| -> Vec<(f64, f64)> {
+        let mut v = vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)];
+        v.push((f64::NAN, f64::NAN));
+        v.extend([(-x0, y0), (-x1, y0), (-x1, y1), (-x0, y1), (-x0, y0)]);
+        v
+    };
+    let core = vec![
+        (-r_core, 0.0),
+        (r_core, 0.0),
+        (r_core, length),
+        (-r_core, length),
+        (-r_core, 0.0),
+    ];
+    let pm = vec![
+        (-r_pm, -gap - t_pm),
+        (r_pm, -gap - t_pm),
+        (r_pm, -gap),
+        (-r_pm, -gap),
+        (-r_pm, -gap - t_pm),
+    ];
+    let mut series = vec![
+        Series::line("iron core", PASSIVE, core).width(2),
+        Series::line(
+            "winding window (bobbin)",
+            PASSIVE,
+            rect(r_in, r_out, 0.0, length),
+        )
+        .styled(Style::Dashed),
+        Series::line("copper winding", SEMI_ACTIVE, rect(r_in, r_cu, 0.0, length)).width(2),
+        Series::line(magnet_label(spec, c, t_pm), REFERENCE, pm).width(2),
+    ];
+    if r_in > r_core {
+        series.push(
+            Series::line("bobbin tube", PALETTE[2], rect(r_core, r_in, 0.0, length))
+                .styled(Style::Dotted),
+        );
+    }
+    // The air gap: a dimension line on the axis between the magnet's face and the core's.
+    series.push(
+        Series::line(
+            format!("air gap {:.2} mm", gap),
+            PALETTE[1],
+            vec![(0.0, -gap), (0.0, 0.0)],
+        )
+        .width(3),
+    );
+    let half = r_out.max(r_pm) * 1.1;
+    let (y0, y1) = (-gap - t_pm - 0.1 * length, length * 1.1);
+    // Both axes in mm at one scale: the panel's plotting area is about 3.3 times as wide as it is
+    // tall, so the x range is widened to match (the legend and numbers go in the room beside).
+    let x_span = (3.3 * (y1 - y0)).max(2.0 * half);
+    let x1 = -half + x_span;
+    let temp = c.value(design::Limit::TemperatureRise);
+    let panel = Panel::new(
+        "Axial cross-section, to scale",
+        Axis::linear("radial position (mm)").range(-half, x1),
+        Axis::linear("axial position (mm)").range(y0, y1),
+        series,
+    )
+    .legend(Legend::UpperRight)
+    .note(format!(
+        "{:.0} turns of {}, {} layers",
+        props.turns,
+        props.design.wire.describe(),
+        props.layers
+    ))
+    .note(format!(
+        "R = {:.2} Ω, L = {:.4} H (at the static gap)",
+        w.resistance, props.inductance
+    ))
+    .note(format!(
+        "window Φ{:.1}/Φ{:.1} × {:.1} mm; copper {:.3} kg",
+        2.0 * r_in,
+        2.0 * r_out,
+        length,
+        props.copper_mass
+    ))
+    .note(format!(
+        "mean coil loss {:.2} W, rise {} (R_th {:.2} K/W)",
+        c.value(design::Limit::MeanCoilPower),
+        if temp.is_finite() {
+            format!("{temp:.1} K")
+        } else {
+            "—".into()
+        },
+        w.thermal_resistance
+    ));
+    Some(Figure::panels(
+        "design_best_coil",
+        format!(
+            "Design {} of {}: coil and magnet circuit",
+            c.index, spec.name
+        ),
+        1,
+        vec![panel],
+    ))
+}
+
+/// The permanent magnet's legend entry: its grade when the study varies it, and its thickness.
+fn magnet_label(spec: &DesignSpec, c: &Candidate, thickness_mm: f64) -> String {
+    let grade = spec
+        .variables
+        .iter()
+        .zip(&c.values)
+        .find(|(v, _)| v.key == "magnet.grade")
+        .map(|(_, x)| format!("{}, ", design::spec::value_text(x)))
+        .unwrap_or_default();
+    format!("permanent magnet ({grade}{thickness_mm:.1} mm thick)")
+}

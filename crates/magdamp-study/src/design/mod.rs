@@ -333,6 +333,35 @@ pub fn scenarios(
         .collect()
 }
 
+/// What a candidate's `[coil.winding]` gives (see `magdamp_core::hardware`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct WindingOutcome {
+    /// The window, wire and packing, and the coil they give.
+    pub coil: magdamp_core::hardware::CoilProperties,
+    /// The resistance at the winding temperature the model uses, Ω.
+    pub resistance: f64,
+    /// Winding → ambient, K/W (`1/(h A)` of the winding's cooling surface).
+    pub thermal_resistance: f64,
+    /// The magnet circuit of the candidate (for drawings: pole, gap, permanent magnet).
+    pub magnet: magdamp_core::MagnetCircuit,
+}
+
+/// The coil of a candidate with a winding (`None` without one, or if the model rejects it).
+pub fn winding_of(spec: &DesignSpec, values: &[Value]) -> Option<WindingOutcome> {
+    if !spec.winding {
+        return None;
+    }
+    let (scenario, hw) =
+        magdamp_scenario::with_hardware(spec.scenario_table(0, values), &spec.base_dir).ok()?;
+    let (w, coil) = hw.coil?;
+    Some(WindingOutcome {
+        thermal_resistance: coil.thermal_resistance(&w.thermal),
+        resistance: scenario.quarter_car.coil.resistance,
+        coil,
+        magnet: scenario.quarter_car.magnet,
+    })
+}
+
 /// The passive runs already made, by hardware (the scenario with the controller off) and seed.
 #[derive(Default)]
 pub struct PassiveCache(Mutex<HashMap<(String, u64), Summary>>);
@@ -437,10 +466,11 @@ pub fn evaluate(spec: &DesignSpec, values: &[Value], cache: &PassiveCache) -> Ou
             tyre = tyre.max(peaks.tire_force_n / static_load);
         }
     }
-    let temperature = spec
+    let rth = spec
         .constraints
         .thermal_resistance
-        .map_or(f64::NAN, |rth| rth * mean_p);
+        .or_else(|| winding_of(spec, values).map(|w| w.thermal_resistance));
+    let temperature = rth.map_or(f64::NAN, |rth| rth * mean_p);
     Outcome {
         rejected: None,
         per_run,

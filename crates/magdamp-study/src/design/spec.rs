@@ -185,7 +185,15 @@ pub struct DesignSpec {
     pub search: SearchSettings,
     /// Fresh seeds for the verification of the chosen design (not used by the search).
     pub verify_seeds: Vec<u64>,
+    /// Whether candidates have a `[coil.winding]` (winding variables, or the base's): their
+    /// turns, resistance, inductance and thermal resistance follow from it.
+    pub winding: bool,
 }
+
+/// The keys of `[coil.winding]` a winding needs.
+const WINDING_KEYS: [&str; 4] = ["inner_diameter", "outer_diameter", "length", "wire"];
+/// The explicit coil keys a winding replaces.
+const WINDING_REPLACES: [&str; 3] = ["coil.resistance", "coil.inductance", "magnet.turns"];
 
 fn bad(key: impl Into<String>, reason: impl Into<String>) -> StudyError {
     StudyError::bad(key, reason)
@@ -423,10 +431,22 @@ impl DesignSpec {
             max_tire_load_ratio: c.number("max_tire_load_ratio")?,
         };
         c.finish("a design study's [constraints]")?;
-        if constraints.max_temperature_rise.is_some() != constraints.thermal_resistance.is_some() {
+        let winding = geometry(&variables, &base_table, &base_dir)?;
+        if constraints.thermal_resistance.is_some() && constraints.max_temperature_rise.is_none() {
             return Err(bad(
                 "constraints.thermal_resistance",
-                "max_temperature_rise and thermal_resistance go together",
+                "is used by max_temperature_rise only: give both",
+            ));
+        }
+        if constraints.max_temperature_rise.is_some()
+            && constraints.thermal_resistance.is_none()
+            && !winding
+        {
+            return Err(bad(
+                "constraints.max_temperature_rise",
+                "needs constraints.thermal_resistance, or coils given by their winding \
+                 (coil.winding.* variables, or a base scenario with [coil.winding]) whose own \
+                 thermal resistance is used",
             ));
         }
 
@@ -513,6 +533,7 @@ impl DesignSpec {
                 seed,
             },
             verify_seeds: crate::ensemble::consecutive(verify_first, verify_n),
+            winding,
         };
         spec.check_keys()?;
         Ok(spec)
@@ -630,6 +651,14 @@ impl DesignSpec {
                 let table = self.scenario_table(0, &values);
                 match magdamp_scenario::from_table(table, &self.base_dir) {
                     Ok(_) => {}
+                    // A value of a set the model takes under no circumstances (a wire size or
+                    // magnet grade that is not in its table) is a slip in the study file.
+                    Err(ScenarioError::Model(magdamp_core::ModelError::Unsupported {
+                        key: k,
+                        reason,
+                    })) if v.is_discrete() && k == v.key => {
+                        return Err(bad(key, format!("{k}: {reason}")))
+                    }
                     Err(ScenarioError::Model(_)) => {} // a candidate the model rejects: a row
                     Err(e) => {
                         return Err(bad(
@@ -725,6 +754,41 @@ fn quantity_of(v: &Value, key: &str) -> Result<(f64, Dimension)> {
         return Err(bad(key, "must be finite"));
     }
     Ok((value, dim))
+}
+
+/// Checks the geometry variables (`coil.winding.*`): not together with the explicit keys they
+/// replace, and with every key a winding needs unless the base scenario has a winding. Returns
+/// whether candidates have a winding.
+fn geometry(variables: &[Variable], base_table: &Table, base_dir: &Path) -> Result<bool> {
+    let has = |k: &str| variables.iter().any(|v| v.key == k);
+    let winding_vars = variables.iter().any(|v| v.key.starts_with("coil.winding."));
+    let base_winding = magdamp_scenario::with_hardware(base_table.clone(), base_dir)
+        .map(|(_, hw)| hw.coil.is_some())
+        .unwrap_or(false);
+    if !winding_vars {
+        return Ok(base_winding && !WINDING_REPLACES.iter().any(|k| has(k)));
+    }
+    if let Some(k) = WINDING_REPLACES.iter().find(|k| has(k)) {
+        return Err(bad(
+            format!("variables.\"{k}\""),
+            "follows from the winding (the coil.winding.* variables): give one or the other",
+        ));
+    }
+    if !base_winding {
+        if let Some(k) = WINDING_KEYS
+            .iter()
+            .find(|k| !has(&format!("coil.winding.{k}")))
+        {
+            return Err(bad(
+                "variables",
+                format!(
+                    "the coil.winding.* variables need \"coil.winding.{k}\" as well (a variable, \
+                     or a set of one value), or a base scenario with a [coil.winding]"
+                ),
+            ));
+        }
+    }
+    Ok(true)
 }
 
 /// The base scenario's table: `preset = NAME` for a preset, the file's table otherwise.

@@ -3,11 +3,24 @@
 
 use super::{objective_columns, spec::value_text, Candidate, DesignSpec, Limit};
 
+/// The columns a study with windings adds after the variables: what each candidate's winding
+/// gives.
+pub const WINDING_COLUMNS: [&str; 5] = [
+    "turns",
+    "coil_resistance_ohm",
+    "coil_inductance_h",
+    "copper_mass_kg",
+    "thermal_resistance_k_per_w",
+];
+
 /// The header: candidate, generation, the variables, the constrained quantities, the per-road
 /// reductions, the aggregated objectives, feasible and reason.
 pub fn header(spec: &DesignSpec) -> Vec<String> {
     let mut h = vec!["candidate".to_string(), "generation".into()];
     h.extend(spec.variables.iter().map(|v| v.key.clone()));
+    if spec.winding {
+        h.extend(WINDING_COLUMNS.iter().map(|c| c.to_string()));
+    }
     h.extend(Limit::ALL.iter().map(|l| l.column().to_string()));
     for r in &spec.roads {
         for m in &spec.objectives {
@@ -29,6 +42,9 @@ pub fn kinds(spec: &DesignSpec) -> Vec<&'static str> {
         super::Domain::Continuous { .. } => "float",
         super::Domain::Discrete(_) => "str",
     }));
+    if spec.winding {
+        k.extend(std::iter::repeat_n("float", WINDING_COLUMNS.len()));
+    }
     let reductions = spec.roads.len() * spec.objectives.len() + spec.objectives.len();
     k.extend(std::iter::repeat_n("float", Limit::ALL.len() + reductions));
     k.push("bool");
@@ -64,6 +80,21 @@ pub fn cells(spec: &DesignSpec, c: &Candidate) -> Vec<String> {
             String::new()
         }
     }));
+    if spec.winding {
+        match super::winding_of(spec, &c.values) {
+            Some(w) => cells.extend(
+                [
+                    w.coil.turns,
+                    w.resistance,
+                    w.coil.inductance,
+                    w.coil.copper_mass,
+                    w.thermal_resistance,
+                ]
+                .map(num),
+            ),
+            None => cells.extend(std::iter::repeat_n(String::new(), WINDING_COLUMNS.len())),
+        }
+    }
     cells.extend(c.outcome.values.iter().map(|v| num(*v)));
     if c.per_road.is_empty() {
         // Rejected by the model: no per-road reductions.
