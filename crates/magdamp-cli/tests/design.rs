@@ -3,6 +3,9 @@
 //! its reported reductions exactly, a killed-then-resumed study equals an uninterrupted one, and
 //! bad study files are refused (exit 2, the key named, nothing written).
 
+#[path = "../../magdamp-report/tests/common/legend_check.rs"]
+mod legend_check;
+
 use assert_cmd::Command;
 use serde_json::Value;
 use std::fs;
@@ -349,8 +352,13 @@ fn geometry_variables_give_the_winding_columns_the_rise_and_the_coil_drawing() {
         )),
         "{text}"
     );
-    assert!(out.join("design_best_coil.svg").is_file());
     assert!(out.join("design_best_coil.png").is_file());
+    let svg = fs::read_to_string(out.join("design_best_coil.svg")).unwrap();
+    let (legends, overlaps) = legend_check::check(&svg);
+    assert!(legends == 1 && overlaps.is_empty(), "{overlaps:?}");
+    for number in ["turns of", " Ω, L = ", " H", " K (R_th"] {
+        assert!(svg.contains(number), "{number}");
+    }
 }
 
 #[test]

@@ -168,3 +168,39 @@ fn bad_geometry_variables_name_the_key() {
     let e = refused(&plain);
     assert!(e.contains("constraints.max_temperature_rise"), "{e}");
 }
+
+#[test]
+fn a_core_wider_than_the_bobbin_tube_is_an_infeasible_candidate() {
+    let spec = DesignSpec::from_toml_str(
+        &STUDY.replace(
+            "[constraints]",
+            "\"magnet.core_area\" = { min = \"2 cm^2\", max = \"20 cm^2\" }\n[constraints]",
+        ),
+        Path::new("."),
+    )
+    .unwrap();
+    // A 20 cm² core is 50 mm across; the tube is at most 30 mm.
+    let x = coordinates(&spec, &[("magnet.core_area", 1.0)]);
+    let o = design::evaluate(
+        &spec,
+        &design::decode(&spec, &x),
+        &design::PassiveCache::default(),
+    );
+    let why = o.rejected.expect("rejected");
+    assert!(
+        why.contains("magnet.core_area") && why.contains("bobbin tube"),
+        "{why}"
+    );
+    // A 2 cm² core (16 mm) fits (whatever else the model says of the candidate).
+    let x = coordinates(&spec, &[("magnet.core_area", 0.0)]);
+    let o = design::evaluate(
+        &spec,
+        &design::decode(&spec, &x),
+        &design::PassiveCache::default(),
+    );
+    assert!(
+        !o.rejected.as_deref().unwrap_or("").contains("bobbin tube"),
+        "{:?}",
+        o.rejected
+    );
+}

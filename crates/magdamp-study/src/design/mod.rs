@@ -406,6 +406,18 @@ fn passive_key(s: &Scenario) -> (String, String, String, String, String) {
     )
 }
 
+/// Why an iron core of `area` (m²) does not fit a bobbin tube of diameter `tube` (m), if not.
+fn core_misfit(area: f64, tube: f64) -> Option<String> {
+    let core = 2.0 * (area / std::f64::consts::PI).sqrt();
+    (core > tube).then(|| {
+        format!(
+            "magnet.core_area: the core (Φ{:.1} mm) does not fit the bobbin tube (coil.winding.inner_diameter Φ{:.1} mm)",
+            core * 1e3,
+            tube * 1e3
+        )
+    })
+}
+
 /// RK4 steps of one run of `s`.
 pub fn run_steps(s: &Scenario) -> u64 {
     (s.simulation.duration / s.simulation.step).round() as u64
@@ -420,10 +432,34 @@ pub fn evaluate(spec: &DesignSpec, values: &[Value], cache: &PassiveCache) -> Ou
         values: vec![f64::NAN; Limit::ALL.len()],
         steps: 0,
     };
+    // The iron core runs inside the bobbin tube: checked first when both are variables (a core
+    // that does not fit is unbuildable, whatever else the model would say of it) …
+    let number = |key: &str| {
+        spec.variables
+            .iter()
+            .zip(values)
+            .find(|(v, _)| v.key == key)
+            .and_then(|(_, x)| x.as_float())
+    };
+    if let (Some(area), Some(tube)) = (
+        number("magnet.core_area"),
+        number("coil.winding.inner_diameter"),
+    ) {
+        if let Some(why) = core_misfit(area, tube) {
+            return reject(why);
+        }
+    }
     let scenarios = match scenarios(spec, values) {
         Ok(s) => s,
         Err(why) => return reject(why),
     };
+    // … and from the resolved winding otherwise.
+    let winding = winding_of(spec, values);
+    if let Some(w) = &winding {
+        if let Some(why) = core_misfit(w.magnet.core_area, w.coil.design.window.inner_diameter) {
+            return reject(why);
+        }
+    }
     let mut steps = 0;
     let mut per_run = Vec::new();
     let (mut mean_p, mut peak_p, mut volt, mut cur, mut defl, mut tyre) =
@@ -469,7 +505,7 @@ pub fn evaluate(spec: &DesignSpec, values: &[Value], cache: &PassiveCache) -> Ou
     let rth = spec
         .constraints
         .thermal_resistance
-        .or_else(|| winding_of(spec, values).map(|w| w.thermal_resistance));
+        .or_else(|| winding.map(|w| w.thermal_resistance));
     let temperature = rth.map_or(f64::NAN, |rth| rth * mean_p);
     Outcome {
         rejected: None,
