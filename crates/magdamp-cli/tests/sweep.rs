@@ -3,7 +3,9 @@
 //! failing variant becomes an error row, 1 and 2 threads agree, and bad sweep files are refused
 //! before anything runs.
 
-use assert_cmd::Command;
+mod common;
+
+use common::{column, magdamp, read_rows, write};
 use predicates::prelude::PredicateBooleanExt;
 use serde_json::Value;
 use std::fs;
@@ -11,36 +13,8 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 use tempfile::TempDir;
 
-fn magdamp() -> Command {
-    Command::cargo_bin("magdamp").expect("the magdamp binary is built")
-}
-
 fn bin() -> std::path::PathBuf {
     assert_cmd::cargo::cargo_bin("magdamp")
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
-    let p = dir.join(name);
-    fs::write(&p, text).unwrap();
-    p
-}
-
-/// `runs.csv` as header + rows of fields.
-fn read_rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut r = csv::Reader::from_path(path).unwrap();
-    let header = r.headers().unwrap().iter().map(str::to_string).collect();
-    let rows = r
-        .records()
-        .map(|rec| rec.unwrap().iter().map(str::to_string).collect())
-        .collect();
-    (header, rows)
-}
-
-fn column(header: &[String], name: &str) -> usize {
-    header
-        .iter()
-        .position(|h| h == name)
-        .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
 }
 
 fn sweep(spec: &Path, out: &Path, extra: &[&str]) {

@@ -3,38 +3,13 @@
 //! (SIGINT) leaving a store that `--resume` completes, and plausibility warnings naming the grid
 //! point (errors with `--strict`).
 
-use assert_cmd::Command;
+mod common;
+
+use common::{column, magdamp, read_rows, write};
 use std::fs;
 use std::path::Path;
 use std::time::{Duration, Instant};
 use tempfile::TempDir;
-
-fn magdamp() -> Command {
-    Command::cargo_bin("magdamp").expect("the magdamp binary is built")
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
-    let p = dir.join(name);
-    fs::write(&p, text).unwrap();
-    p
-}
-
-fn read_rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut r = csv::Reader::from_path(path).unwrap();
-    let header = r.headers().unwrap().iter().map(str::to_string).collect();
-    let rows = r
-        .records()
-        .map(|rec| rec.unwrap().iter().map(str::to_string).collect())
-        .collect();
-    (header, rows)
-}
-
-fn column(header: &[String], name: &str) -> usize {
-    header
-        .iter()
-        .position(|h| h == name)
-        .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
-}
 
 /// Each row's `reduction_pct.*` is the reduction `magdamp compare` reports for that grid point
 /// on that seed: its `comparison.json` to the last bit, and the "RMS red." column it prints to
