@@ -95,6 +95,12 @@ pub enum ModelError {
         /// The metric that is not finite.
         metric: &'static str,
     },
+    /// The observer asked the run to stop ([`crate::Observer::interrupted`]).
+    #[error("the run was interrupted at t = {time_s} s")]
+    Interrupted {
+        /// Simulated time, s.
+        time_s: f64,
+    },
 }
 
 /// Result with a [`ModelError`].

@@ -266,6 +266,12 @@ pub trait Observer {
     fn wants_rows(&self) -> bool {
         true
     }
+
+    /// Asked by [`Simulation::run`] at every output time (whether or not rows are built): `true` stops the run with
+    /// [`ModelError::Interrupted`] (a host checking for Ctrl-C between blocks of steps).
+    fn interrupted(&mut self) -> bool {
+        false
+    }
 }
 
 /// Records nothing.
@@ -458,6 +464,11 @@ impl Simulation {
                     observer.observe(&row);
                 } else {
                     self.record_metrics();
+                }
+                if observer.interrupted() {
+                    return Err(ModelError::Interrupted {
+                        time_s: self.stepper.time(),
+                    });
                 }
             }
             self.to_control = self.to_control.wrapping_sub(1);

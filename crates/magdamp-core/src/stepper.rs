@@ -40,22 +40,7 @@ impl<R: Excitation> Stepper<R> {
     /// longer finite.
     #[inline]
     pub fn step(&mut self, command: f64) -> Result<()> {
-        let road_next = self.road.next_sample();
-        let input = StepInput {
-            road_start: self.road_now,
-            road_end: road_next,
-            command,
-        };
-        self.plant.step(&mut self.state, &input, self.h);
-        self.road_now = road_next;
-        self.k += 1;
-        match self.state.non_finite() {
-            None => Ok(()),
-            Some(variable) => Err(ModelError::NonFinite {
-                time_s: self.time(),
-                variable,
-            }),
-        }
+        self.step_n(command, 1)
     }
 
     /// `n` steps with `command` held: [`Stepper::step`] `n` times, with the plant's kernel chosen

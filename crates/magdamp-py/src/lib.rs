@@ -9,7 +9,7 @@
 #![warn(missing_docs)]
 
 use magdamp_batch::{ColumnKind, Plan, ScenarioCache, SweepError};
-use magdamp_core::{ModelError, Row, Scenario, Simulation, TimeSeries};
+use magdamp_core::{simulate, ModelError, Observer, Row, Scenario, TimeSeries};
 use magdamp_scenario::{Fault, ScenarioError as LoadError, Source};
 use numpy::PyArray1;
 use pyo3::create_exception;
@@ -259,37 +259,22 @@ fn run<'py>(
     } else {
         None
     };
-    let mut simulation = Simulation::new(&scenario).map_err(context)?;
-    // Between blocks of steps the GIL is taken back for a moment to let Python handle signals:
-    // Ctrl-C raises KeyboardInterrupt within a block, not at the end of the run.
-    let result = py.detach(|| -> PyResult<std::result::Result<(), ModelError>> {
-        let mut steps = 0u32;
-        while !simulation.finished() {
-            match simulation.advance() {
-                Ok(Some(row)) => {
-                    if let Some(r) = rows.as_mut() {
-                        r.rows.push(row);
-                    }
-                }
-                Ok(None) => {}
-                Err(e) => return Ok(Err(e)),
-            }
-            steps += 1;
-            if steps == SIGNAL_CHECK_STEPS {
-                steps = 0;
-                Python::attach(|py| py.check_signals())?;
-            }
-        }
-        // The last recording, at t = duration.
-        if let Some(row) = simulation.advance().map_err(context)? {
-            if let Some(r) = rows.as_mut() {
-                r.rows.push(row);
-            }
-        }
-        Ok(Ok(()))
-    });
-    result?.map_err(context)?;
-    let summary = simulation.summary().checked().map_err(context)?;
+    // At output times, about every SIGNAL_CHECK_STEPS steps, the GIL is taken back for a moment
+    // to let Python handle signals: Ctrl-C raises KeyboardInterrupt within a block of steps, not
+    // at the end of the run.
+    let s = &scenario.simulation;
+    let steps_per_row = (s.output_step / s.step).round().max(1.0);
+    let mut host = Host {
+        rows: rows.as_mut().map(|r| &mut r.rows),
+        check_every: (SIGNAL_CHECK_STEPS as f64 / steps_per_row).max(1.0) as u32,
+        since_check: 0,
+        signal: None,
+    };
+    let result = py.detach(|| simulate(&scenario, &mut host));
+    if let Some(signal) = host.signal {
+        return Err(signal);
+    }
+    let summary = result.map_err(context)?;
     let json = serde_json::to_string(&summary)
         .map_err(|e| SimulationError::new_err(format!("summary: {e}")))?;
     let cols = rows.map(|r| columns(py, &r.rows)).transpose()?;
@@ -298,6 +283,43 @@ fn run<'py>(
 
 /// Steps between two looks at Python's signals (about a millisecond of simulation work).
 const SIGNAL_CHECK_STEPS: u32 = 20_000;
+
+/// What a Python run observes: the rows when recording, and Python's signals.
+struct Host<'a> {
+    rows: Option<&'a mut Vec<Row>>,
+    /// Output times between two looks at the signals.
+    check_every: u32,
+    since_check: u32,
+    /// The exception a signal handler raised (KeyboardInterrupt), which stopped the run.
+    signal: Option<PyErr>,
+}
+
+impl Observer for Host<'_> {
+    fn observe(&mut self, row: &Row) {
+        if let Some(rows) = self.rows.as_mut() {
+            rows.push(*row);
+        }
+    }
+
+    fn wants_rows(&self) -> bool {
+        self.rows.is_some()
+    }
+
+    fn interrupted(&mut self) -> bool {
+        self.since_check += 1;
+        if self.since_check < self.check_every {
+            return false;
+        }
+        self.since_check = 0;
+        match Python::attach(|py| py.check_signals()) {
+            Ok(()) => false,
+            Err(e) => {
+                self.signal = Some(e);
+                true
+            }
+        }
+    }
+}
 
 /// Room for every row of a recorded run, or `MemoryError` (with what it would take) if the
 /// rows and their numpy columns would not fit in this machine's memory.

@@ -67,7 +67,9 @@ impl Classify for BadInput {
 impl Classify for ModelError {
     fn fault(&self) -> Fault {
         match self {
-            ModelError::NonFinite { .. } | ModelError::NonFiniteMetric { .. } => Fault::Failed,
+            ModelError::NonFinite { .. }
+            | ModelError::NonFiniteMetric { .. }
+            | ModelError::Interrupted { .. } => Fault::Failed,
             _ => Fault::BadInput,
         }
     }
