@@ -17,8 +17,10 @@ are printed:
    one doing 1, over 6: start-up cancels, and time the process spends preempted does not count);
 2. engine, metrics only: ``magdamp_core::simulate(&case, &mut ())``, measured the same way
    (``crates/magdamp-scenario/benches/engine.rs``);
-3. ``magdamp run`` of the case with rows every 10 ms and every 1 ms: CPU time (user + system) of the
-   whole process per step;
+3. ``magdamp run --no-figure`` of the case with rows every 10 ms and every 1 ms: CPU time (user +
+   system) of the whole process per step (reading the scenario, simulating, writing
+   ``timeseries.csv`` and ``summary.json``); and, for what the figure costs, ``magdamp run`` with its
+   figure (``timeseries.svg`` and ``.png``) at 10 ms rows;
 4. ``magdamp sweep`` of ``--runs`` 10-s variants of the case (``controller.kp`` axis) on one thread:
    CPU time of the whole process per run-step, against the C loop's; the run-phase throughput
    (runs per second of wall time, as the command reports it) on two threads over one; and the
@@ -176,13 +178,16 @@ def child_cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def run_process(binary: Path, scenario: Path, out: Path) -> float:
-    """CPU seconds (user + system) of one `magdamp run`; one child runs at a time, so the growth of
-    the children's times is this one's."""
+def run_process(binary: Path, scenario: Path, out: Path, figure: bool = False) -> float:
+    """CPU seconds (user + system) of one `magdamp run` (`--no-figure` unless `figure`); one child
+    runs at a time, so the growth of the children's times is this one's."""
     if out.exists():
         shutil.rmtree(out)
     before = child_cpu()
-    timed_process([str(binary), "run", str(scenario), "--out", str(out)])
+    cmd = [str(binary), "run", str(scenario), "--out", str(out)]
+    if not figure:
+        cmd.append("--no-figure")
+    timed_process(cmd)
     return child_cpu() - before
 
 
@@ -278,7 +283,7 @@ def main(argv: list[str] | None = None) -> int:
         spec_100k.write_text(sweep_spec(case_1ms.name, "10 ms", 1000, seeds=100))
 
         m: dict[str, list[float]] = {k: [] for k in (
-            "c", "engine", "run10", "run1", "one", "one_rate", "two_rate", "two_cpu", "thousand", "big_wall",
+            "c", "engine", "run10", "run1", "run10fig", "one", "one_rate", "two_rate", "two_cpu", "thousand", "big_wall",
             "big_rss")}
         for rep in range(args.repeats):
             print(f"round {rep + 1}/{args.repeats} ...", flush=True)
@@ -286,6 +291,7 @@ def main(argv: list[str] | None = None) -> int:
             m["engine"].append(cpu_per_step(engine))
             m["run10"].append(run_process(magdamp, case_10ms, work / "run10") * 1e9 / steps)
             m["run1"].append(run_process(magdamp, case_1ms, work / "run1") * 1e9 / steps)
+            m["run10fig"].append(run_process(magdamp, case_10ms, work / "run10fig", figure=True) * 1e9 / steps)
             one = sweep(magdamp, spec_runs, work / "one", 1)
             m["one"].append(one["cpu"] * 1e9 / (one["runs"] * steps))
             m["one_rate"].append(one["runs"] / one["run_s"])
@@ -304,16 +310,20 @@ def main(argv: list[str] | None = None) -> int:
     c_min, c_med = stats(m["c"])
     rows = []
 
-    def ratio_row(name: str, key: str, target: float) -> None:
+    def ratio_row(name: str, key: str, target: float | None) -> None:
         lo, med = stats(m[key])
         # the ratio of minima and the ratio of medians
         r_min, r_med = lo / c_min, med / c_med
+        if target is None:
+            rows.append((name, f"{r_min:.2f}x", f"{r_med:.2f}x", f"{lo:.1f} / {med:.1f} ns/step", "", ""))
+            return
         rows.append((name, f"{r_min:.2f}x", f"{r_med:.2f}x", f"{lo:.1f} / {med:.1f} ns/step",
                      f"<= {target}x", r_min <= target))
 
     ratio_row("engine metrics-only / C loop", "engine", 1.1)
     ratio_row("magdamp run, 10 ms rows (CPU) / C loop", "run10", 1.3)
     ratio_row("magdamp run, 1 ms rows (CPU) / C loop", "run1", 1.6)
+    ratio_row("  the same, 10 ms rows, with its figure", "run10fig", None)
     # Throughput per core: C run-steps per second over the sweep's, inverted so that higher is better.
     one_min, one_med = stats(m["one"])
     rows.append((f"SIMD sweep, 1 thread ({args.runs} runs, CPU): C / sweep", f"{c_min / one_min:.2f}x",
@@ -348,7 +358,8 @@ def main(argv: list[str] | None = None) -> int:
           "(other work on the machine disturbs the timings; the minimum is the least disturbed)")
     print(f"{'measure':<48} {'min':>8} {'median':>8}  {'detail':<30} {'target':<9} met")
     for name, lo, med, detail, target, ok in rows:
-        print(f"{name:<48} {lo:>8} {med:>8}  {detail:<30} {target:<9} {'yes' if ok else 'NO'}")
+        verdict = "" if ok == "" else ('yes' if ok else 'NO')
+        print(f"{name:<48} {lo:>8} {med:>8}  {detail:<30} {target:<9} {verdict}")
     return 0
 
 

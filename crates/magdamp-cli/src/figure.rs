@@ -33,11 +33,20 @@ impl Trace {
             rows: Vec::with_capacity(rows.min(MAX_POINTS) + 1),
         }
     }
+
+    /// A trace that keeps no row: for a run written without its figure.
+    pub fn none() -> Trace {
+        Trace {
+            stride: 0,
+            seen: 0,
+            rows: Vec::new(),
+        }
+    }
 }
 
 impl Observer for Trace {
     fn observe(&mut self, row: &Row) {
-        if self.seen % self.stride == 0 {
+        if self.stride != 0 && self.seen % self.stride == 0 {
             self.rows.push(*row);
         }
         self.seen += 1;

@@ -40,7 +40,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scenario: writes DIR/timeseries.csv and DIR/summary.json.
+    /// Run a scenario: writes DIR/timeseries.csv, DIR/summary.json and the figure
+    /// DIR/timeseries.svg/png.
     Run {
         /// A scenario file (TOML) or the name of an embedded preset.
         scenario: String,
@@ -49,6 +50,10 @@ enum Command {
         out: PathBuf,
         #[command(flatten)]
         overrides: Overrides,
+        /// Write no figure (timeseries.svg/png), only the CSV and JSON: for scripts that run
+        /// many scenarios, where drawing the figure would take most of the time.
+        #[arg(long)]
+        no_figure: bool,
     },
     /// Run a scenario and its passive twin; writes DIR/passive, DIR/controlled and
     /// DIR/comparison.json, and prints the paper's Table 6/7 layout.
@@ -64,6 +69,9 @@ enum Command {
         /// Table 6/7 layout as mean ± 95 % confidence interval; writes DIR/seeds.json.
         #[arg(long)]
         seeds: Option<u64>,
+        /// Write no figure (timeseries.svg/png), only the CSV and JSON files.
+        #[arg(long)]
+        no_figure: bool,
     },
     /// Redo the paper's studies from the embedded presets: figures (SVG, PNG), CSV tables,
     /// DIR/report.html and DIR/report.md.
@@ -183,18 +191,21 @@ fn execute(command: Command) -> Result<()> {
             scenario,
             out,
             overrides,
-        } => run(&scenario, &overrides, &out),
+            no_figure,
+        } => run(&scenario, &overrides, &out, !no_figure),
         Command::Compare {
             scenario,
             out,
             overrides,
             seeds: None,
-        } => compare(&scenario, &overrides, &out),
+            no_figure,
+        } => compare(&scenario, &overrides, &out, !no_figure),
         Command::Compare {
             scenario,
             out,
             overrides,
             seeds: Some(n),
+            ..
         } => seeds_table::compare_over_seeds(&scenario, &overrides, n, &out),
         Command::Paper { out, quick, seeds } => paper::paper(&out, quick, seeds),
         Command::Psd {
@@ -226,11 +237,19 @@ fn execute(command: Command) -> Result<()> {
 }
 
 /// Runs `scenario` recording into `dir`: `timeseries.csv` streamed as the run goes, then
-/// `summary.json`. Returns the summary, the number of rows and the rows kept for the figure.
-fn run_into(scenario: &Scenario, dir: &Path) -> Result<(Summary, usize, figure::Trace)> {
+/// `summary.json`. Returns the summary, the number of rows and the rows kept for the figure
+/// (none without one).
+fn run_into(
+    scenario: &Scenario,
+    dir: &Path,
+    with_figure: bool,
+) -> Result<(Summary, usize, figure::Trace)> {
     let [csv, json] = output::run_outputs(dir);
     let mut recorder = output::CsvRecorder::create(&csv)?;
-    let mut trace = figure::Trace::for_run(scenario);
+    let mut trace = match with_figure {
+        true => figure::Trace::for_run(scenario),
+        false => figure::Trace::none(),
+    };
     let summary = simulate(scenario, &mut figure::Both(&mut recorder, &mut trace))
         .with_context(|| format!("scenario \"{}\"", scenario.name))?;
     let rows = recorder.rows();
@@ -240,15 +259,17 @@ fn run_into(scenario: &Scenario, dir: &Path) -> Result<(Summary, usize, figure::
     Ok((summary, rows, trace))
 }
 
-fn run(scenario: &str, overrides: &Overrides, out: &Path) -> Result<()> {
+fn run(scenario: &str, overrides: &Overrides, out: &Path, with_figure: bool) -> Result<()> {
     // Earlier results go first, so that no failure below leaves files that look like this run's.
     let mut stale = output::run_outputs(out).to_vec();
     stale.extend(figure::files(out));
     output::clear(&stale)?;
     let scenario = overrides.load(scenario)?;
     let written = (|| {
-        let (summary, rows, trace) = run_into(&scenario, out)?;
-        figure::run(out, &scenario, &trace)?;
+        let (summary, rows, trace) = run_into(&scenario, out, with_figure)?;
+        if with_figure {
+            figure::run(out, &scenario, &trace)?;
+        }
         anyhow::Ok((summary, rows))
     })();
     let (summary, rows) = written.inspect_err(|_| {
@@ -265,7 +286,7 @@ fn run(scenario: &str, overrides: &Overrides, out: &Path) -> Result<()> {
     Ok(())
 }
 
-fn compare(scenario: &str, overrides: &Overrides, out: &Path) -> Result<()> {
+fn compare(scenario: &str, overrides: &Overrides, out: &Path, with_figure: bool) -> Result<()> {
     let (passive_dir, controlled_dir) = (out.join("passive"), out.join("controlled"));
     let comparison_path = out.join("comparison.json");
     let mut stale = output::run_outputs(&passive_dir).to_vec();
@@ -277,11 +298,14 @@ fn compare(scenario: &str, overrides: &Overrides, out: &Path) -> Result<()> {
     let passive = controlled.passive();
 
     let written = (|| {
-        let (p_summary, _, p_trace) = run_into(&passive, &passive_dir).context("passive run")?;
+        let (p_summary, _, p_trace) =
+            run_into(&passive, &passive_dir, with_figure).context("passive run")?;
         let (c_summary, _, c_trace) =
-            run_into(controlled, &controlled_dir).context("controlled run")?;
+            run_into(controlled, &controlled_dir, with_figure).context("controlled run")?;
         let comparison = Comparison::new(p_summary, c_summary);
-        figure::compare(out, controlled, &p_trace, &c_trace)?;
+        if with_figure {
+            figure::compare(out, controlled, &p_trace, &c_trace)?;
+        }
         output::write_json(&comparison_path, &comparison)?;
         anyhow::Ok(comparison)
     })();

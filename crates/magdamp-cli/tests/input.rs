@@ -738,6 +738,57 @@ fn run_and_compare_draw_the_time_series() {
     }
 }
 
+/// `--no-figure` writes the same CSV and JSON without the figure, and takes away the figure of an
+/// earlier run in the same folder (which would otherwise pass for this run's).
+#[test]
+fn no_figure_writes_the_same_results_without_the_figure() {
+    let dir = TempDir::new().unwrap();
+    let d = dir.path();
+    short(d, "base.toml", "");
+    for command in ["run", "compare"] {
+        let o = exec(d, &[command, "base.toml", "--out", "with"]);
+        assert_eq!(o.code, Some(0), "{}", o.stderr);
+        let o = exec(
+            d,
+            &[command, "base.toml", "--out", "without", "--no-figure"],
+        );
+        assert_eq!(o.code, Some(0), "{}", o.stderr);
+        let files: &[&str] = match command {
+            "run" => &["timeseries.csv", "summary.json"],
+            _ => &[
+                "comparison.json",
+                "passive/timeseries.csv",
+                "passive/summary.json",
+                "controlled/timeseries.csv",
+                "controlled/summary.json",
+            ],
+        };
+        for f in files {
+            let a = fs::read(d.join("with").join(f)).unwrap();
+            let b = fs::read(d.join("without").join(f)).unwrap();
+            assert!(a == b, "{command}: {f} differs with --no-figure");
+        }
+        assert!(d.join("with/timeseries.png").exists());
+        for f in ["timeseries.svg", "timeseries.png"] {
+            assert!(
+                !d.join("without").join(f).exists(),
+                "{command} --no-figure wrote {f}"
+            );
+        }
+        // Over an earlier run with its figure: the old figure goes.
+        let o = exec(d, &[command, "base.toml", "--out", "with", "--no-figure"]);
+        assert_eq!(o.code, Some(0), "{}", o.stderr);
+        for f in ["timeseries.svg", "timeseries.png"] {
+            assert!(
+                !d.join("with").join(f).exists(),
+                "{command} --no-figure left the earlier {f}"
+            );
+        }
+        fs::remove_dir_all(d.join("with")).unwrap();
+        fs::remove_dir_all(d.join("without")).unwrap();
+    }
+}
+
 /// `magdamp linear` answers the stationary RMS on the scenario's ISO 8608 road without a
 /// simulation; a long `magdamp run` of the same passive plant agrees.
 #[test]

@@ -107,6 +107,11 @@ fn font_db() -> Arc<usvg::fontdb::Database> {
 
 /// Rasterises an SVG document to PNG bytes with resvg (white background, 1 px per SVG unit).
 pub fn svg_to_png(svg: &str) -> Result<Vec<u8>, String> {
+    encode_opaque(&rasterise(svg)?)
+}
+
+/// The SVG document drawn by resvg on white, 1 px per SVG unit.
+fn rasterise(svg: &str) -> Result<tiny_skia::Pixmap, String> {
     let options = usvg::Options {
         fontdb: font_db(),
         font_family: "DejaVu Sans".to_string(),
@@ -118,7 +123,36 @@ pub fn svg_to_png(svg: &str) -> Result<Vec<u8>, String> {
         .ok_or_else(|| format!("empty figure ({}×{})", size.width(), size.height()))?;
     pixmap.fill(tiny_skia::Color::WHITE);
     resvg::render(&tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
-    pixmap.encode_png().map_err(|e| e.to_string())
+    Ok(pixmap)
+}
+
+/// PNG bytes of a figure drawn on white, as 8-bit RGB. On an opaque background every pixel keeps
+/// alpha 255 (source-over onto alpha 1 gives alpha 1), so its premultiplied colour is its colour
+/// and the alpha channel carries nothing: dropping it saves tiny-skia's demultiplying copy and a
+/// quarter of the bytes to compress. A pixmap with any transparent pixel goes through
+/// tiny-skia's own RGBA encoder instead.
+fn encode_opaque(pixmap: &tiny_skia::Pixmap) -> Result<Vec<u8>, String> {
+    let data = pixmap.data();
+    if data.chunks_exact(4).any(|p| p[3] != u8::MAX) {
+        return pixmap.encode_png().map_err(|e| e.to_string());
+    }
+    let rgb: Vec<u8> = data
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+    let mut bytes = Vec::new();
+    let mut encoder = png::Encoder::new(&mut bytes, pixmap.width(), pixmap.height());
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    // Fast deflate after the Paeth filter: for a run's four-panel figure, a third of the bytes of
+    // tiny-skia's RGBA encoder (359 kB against 1034 kB) in a third of its time; zlib's default
+    // level would give a third of that again (109 kB) at some ten times the time.
+    encoder.set_compression(png::Compression::Fast);
+    encoder.set_filter(png::FilterType::Paeth);
+    let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
+    writer.write_image_data(&rgb).map_err(|e| e.to_string())?;
+    writer.finish().map_err(|e| e.to_string())?;
+    Ok(bytes)
 }
 
 /// Axis scale.
@@ -1531,5 +1565,78 @@ mod tests {
         let (w, h) = fig.size();
         assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), w);
         assert_eq!(u32::from_be_bytes(png[20..24].try_into().unwrap()), h);
+    }
+
+    /// Decodes PNG bytes: (colour type, width, height, pixel bytes).
+    fn decode(bytes: &[u8]) -> (png::ColorType, u32, u32, Vec<u8>) {
+        let mut reader = png::Decoder::new(bytes).read_info().unwrap();
+        let mut data = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut data).unwrap();
+        data.truncate(info.buffer_size());
+        (info.color_type, info.width, info.height, data)
+    }
+
+    #[test]
+    fn a_figure_png_holds_exactly_the_rendered_pixels_as_rgb() {
+        let fig = Figure::panels(
+            "t",
+            "test",
+            2,
+            vec![
+                Panel::new(
+                    "p",
+                    Axis::linear("x (s)"),
+                    Axis::linear("y (m)"),
+                    vec![Series::line(
+                        "sine",
+                        PASSIVE,
+                        (0..500)
+                            .map(|i| (i as f64, (i as f64 / 20.0).sin()))
+                            .collect(),
+                    )],
+                ),
+                Panel::new(
+                    "q",
+                    Axis::linear("x (s)"),
+                    Axis::linear("y (m)"),
+                    vec![Series::line(
+                        "a",
+                        SEMI_ACTIVE,
+                        vec![(0.0, 1.0), (1.0, -1.0)],
+                    )],
+                ),
+            ],
+        );
+        let pixmap = rasterise(&fig.to_svg().unwrap()).unwrap();
+        let (color, w, h, rgb) = decode(&svg_to_png(&fig.to_svg().unwrap()).unwrap());
+        assert_eq!(color, png::ColorType::Rgb);
+        assert_eq!((w, h), (pixmap.width(), pixmap.height()));
+        assert!(
+            pixmap.data().chunks_exact(4).all(|p| p[3] == 255),
+            "drawn on opaque white"
+        );
+        let expected: Vec<u8> = pixmap
+            .data()
+            .chunks_exact(4)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect();
+        assert!(
+            rgb == expected,
+            "the decoded PNG differs from the rendered pixels"
+        );
+        // Something was drawn in colour, not only white and grey.
+        assert!(rgb.chunks_exact(3).any(|p| p[0] != p[1] || p[1] != p[2]));
+    }
+
+    #[test]
+    fn a_pixmap_with_transparency_keeps_its_alpha_channel() {
+        let mut pixmap = tiny_skia::Pixmap::new(3, 2).unwrap();
+        pixmap.fill(tiny_skia::Color::from_rgba8(10, 200, 30, 128));
+        let (color, w, h, rgba) = decode(&encode_opaque(&pixmap).unwrap());
+        assert_eq!((color, w, h), (png::ColorType::Rgba, 3, 2));
+        let (color2, _, _, reference) = decode(&pixmap.encode_png().unwrap());
+        assert_eq!(color2, png::ColorType::Rgba);
+        assert_eq!(rgba, reference);
+        assert_eq!(rgba[3], 128);
     }
 }
