@@ -5,17 +5,12 @@
 
 mod common;
 
-use common::{column, magdamp, read_rows, write};
+use common::{column, csv_lines, magdamp, read_rows, spawn_sweep, wait_for_lines, write};
 use predicates::prelude::PredicateBooleanExt;
 use serde_json::Value;
 use std::fs;
 use std::path::Path;
-use std::time::{Duration, Instant};
 use tempfile::TempDir;
-
-fn bin() -> std::path::PathBuf {
-    assert_cmd::cargo::cargo_bin("magdamp")
-}
 
 fn sweep(spec: &Path, out: &Path, extra: &[&str]) {
     magdamp()
@@ -207,12 +202,6 @@ fn one_and_two_threads_give_identical_files() {
     same_files(&one, &env, &ALL_FILES);
 }
 
-fn csv_lines(path: &Path) -> usize {
-    fs::read(path)
-        .map(|b| b.iter().filter(|c| **c == b'\n').count())
-        .unwrap_or(0)
-}
-
 #[test]
 fn killed_then_resumed_equals_uninterrupted() {
     let tmp = TempDir::new().unwrap();
@@ -233,21 +222,9 @@ magnet.turns = [100, 200, 400, 800, 1600, 3200]
     sweep(&spec, &whole, &["--threads", "2"]);
 
     let killed = tmp.path().join("killed");
-    let mut child = std::process::Command::new(bin())
-        .arg("sweep")
-        .arg(&spec)
-        .arg("--out")
-        .arg(&killed)
-        .args(["--threads", "2"])
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_sweep(&spec, &killed, false);
     let csv = killed.join("runs.csv");
-    let started = Instant::now();
-    while csv_lines(&csv) < 30 && started.elapsed() < Duration::from_secs(60) {
-        std::thread::sleep(Duration::from_millis(1));
-    }
+    wait_for_lines(&csv, 30);
     child.kill().unwrap(); // SIGKILL: no chance to tidy up
     child.wait().unwrap();
     let rows_at_kill = csv_lines(&csv) - 1;

@@ -5,10 +5,8 @@
 
 mod common;
 
-use common::{column, magdamp, read_rows, write};
+use common::{column, csv_lines, magdamp, read_rows, spawn_sweep, wait_for_lines, write};
 use std::fs;
-use std::path::Path;
-use std::time::{Duration, Instant};
 use tempfile::TempDir;
 
 /// Each row's `reduction_pct.*` is the reduction `magdamp compare` reports for that grid point
@@ -106,12 +104,6 @@ controller.kd = [50, 400]
     );
 }
 
-fn csv_lines(path: &Path) -> usize {
-    fs::read_to_string(path)
-        .map(|t| t.lines().count())
-        .unwrap_or(0)
-}
-
 /// SIGINT (Ctrl-C) mid-sweep: the binary stops after the runs in progress, prints the command that
 /// continues it and exits with status 130; that command, run as printed, completes the sweep
 /// with every run once.
@@ -131,21 +123,9 @@ magnet.turns = [100, 400, 1600]
 "#,
     );
     let out = tmp.path().join("out");
-    let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("magdamp"))
-        .arg("sweep")
-        .arg(&spec)
-        .arg("--out")
-        .arg(&out)
-        .args(["--threads", "2"])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = spawn_sweep(&spec, &out, true);
     let csv = out.join("runs.csv");
-    let started = Instant::now();
-    while csv_lines(&csv) < 6 && started.elapsed() < Duration::from_secs(60) {
-        std::thread::sleep(Duration::from_millis(1));
-    }
+    wait_for_lines(&csv, 6);
     // SAFETY: a signal to the child we started.
     let sent = unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
     assert_eq!(sent, 0);

@@ -4,6 +4,8 @@
 use assert_cmd::Command;
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::process::{Child, Stdio};
+use std::time::{Duration, Instant};
 
 /// The `magdamp` binary of this build.
 pub fn magdamp() -> Command {
@@ -34,4 +36,35 @@ pub fn column(header: &[String], name: &str) -> usize {
         .iter()
         .position(|h| h == name)
         .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
+}
+
+/// The number of lines in the file at `path` so far (0 if it does not exist yet).
+pub fn csv_lines(path: &Path) -> usize {
+    fs::read(path)
+        .map(|b| b.iter().filter(|c| **c == b'\n').count())
+        .unwrap_or(0)
+}
+
+/// `magdamp sweep SPEC --out OUT --threads 2` started in the background, its output captured
+/// (`piped`) or dropped.
+pub fn spawn_sweep(spec: &Path, out: &Path, piped: bool) -> Child {
+    let stdio = || if piped { Stdio::piped() } else { Stdio::null() };
+    std::process::Command::new(assert_cmd::cargo::cargo_bin("magdamp"))
+        .arg("sweep")
+        .arg(spec)
+        .arg("--out")
+        .arg(out)
+        .args(["--threads", "2"])
+        .stdout(stdio())
+        .stderr(stdio())
+        .spawn()
+        .expect("magdamp sweep starts")
+}
+
+/// Waits (at most a minute) until `csv` has at least `lines` lines.
+pub fn wait_for_lines(csv: &Path, lines: usize) {
+    let started = Instant::now();
+    while csv_lines(csv) < lines && started.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(1));
+    }
 }
