@@ -114,10 +114,9 @@ def test_tune_equals_the_cli(tmp_path):
     assert len(rows) == len(next(iter(got.history.values())))
     for name, column in got.history.items():
         assert [float(r[name]) if column.dtype == np.float64 else r[name] for r in rows] == list(column), name
-    # The tuned file runs, with the tuned gain.
+    # The tuned file runs, with the tuned gain and no plausibility warning (gains have units).
     with warnings.catch_warnings():
-        # tuned.toml holds bare SI numbers; a gain tuned far down may look like a unit slip.
-        warnings.simplefilter("ignore", magdamp.PlausibilityWarning)
+        warnings.simplefilter("error", magdamp.PlausibilityWarning)
         tuned = magdamp.run(got.tuned_toml, record=False, base_dir=REPO / "tests/control")
     assert tuned.summary["whole"]["body_acc_m_s2"]["rms"] > 0
     assert set(got.values) == {"sky_damping"}

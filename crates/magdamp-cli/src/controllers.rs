@@ -100,47 +100,20 @@ pub fn run(args: &ControllersArgs) -> Result<()> {
     let (notes, entries) = (&comparison.notes, &comparison.entries);
 
     // CSV (SI), Markdown (readable units), JSON, figure.
-    let mut csv = String::from(
-        "controller,kind,body_acc_rms_m_s2,comfort_wk_rms_m_s2,body_disp_rms_m,deflection_rms_m,tire_load_rms_n,\
-         coil_loss_w,wanted_force_rms_n,coil_force_rms_n,body_acc_reduction_pct,comfort_reduction_pct,\
-         body_disp_reduction_pct,deflection_reduction_pct,tire_load_reduction_pct,gains\n",
-    );
-    let opt_s = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:?}"));
-    for e in entries {
-        let (m, r) = (&e.metrics, &e.reduction_percent);
-        csv += &format!(
-            "\"{}\",{},{:?},{},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{},{:?},{:?},{:?},\"{}\"\n",
-            e.name,
-            e.kind,
-            m.body_acc_rms_m_s2,
-            opt_s(m.comfort_wk_rms_m_s2),
-            m.body_disp_rms_m,
-            m.deflection_rms_m,
-            m.tire_load_rms_n,
-            m.coil_loss_w,
-            m.wanted_force_rms_n,
-            m.coil_force_rms_n,
-            r.body_acc,
-            opt_s(r.comfort_wk),
-            r.body_disp,
-            r.deflection,
-            r.tire_load,
-            e.gains
-        );
-    }
+    let csv = comparison.csv();
     let mut md = format!(
         "Controllers on `{}` (driver in {} mode), mean over road seeds {:?}. In parentheses: the reduction \
          against passive, 100 (|passive| − |controller|) / |passive| (positive is better).\n\n\
          | controller | body acc. RMS (m/s²) | Wk RMS (m/s²) | body disp. RMS (mm) | deflection RMS (mm) | tyre load RMS (N) | coil loss (W) | wanted / delivered force RMS (N) |\n\
          |---|---|---|---|---|---|---|---|\n",
         scenario.name,
-        crate::table::mode_name(qc.driver.mode),
+        qc.driver.mode.name(),
         seeds
     );
     for e in entries {
         let (m, r) = (&e.metrics, &e.reduction_percent);
         let pct = |v: f64| format!("{v:.1} %");
-        let force = if matches!(e.kind, "passive" | "pid" | "constant" | "scheduled") {
+        let force = if !e.asks_for_force() {
             format!("— / {:.3}", m.coil_force_rms_n)
         } else {
             format!("{:.3} / {:.3}", m.wanted_force_rms_n, m.coil_force_rms_n)

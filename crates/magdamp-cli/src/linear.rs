@@ -9,7 +9,7 @@ use anyhow::{Context, Result};
 use magdamp_core::linear::StationaryRms;
 use magdamp_report::plot::{Axis, Figure, Legend, Panel, Series, Style, PASSIVE, SEMI_ACTIVE};
 use magdamp_scenario::output;
-use magdamp_study::linear::{self as lin, Curve, Mode, INPUTS, OUTPUTS};
+use magdamp_study::linear::{self as lin, Curve, Mode, INPUTS, MAX_POINTS, OUTPUTS};
 use std::path::{Path, PathBuf};
 
 /// Frequency grid and extra points of `magdamp linear`.
@@ -36,8 +36,6 @@ pub struct LinearArgs {
     pub at: Vec<f64>,
 }
 
-const MAX_POINTS: usize = 100_000;
-
 /// `--points`: a whole number from 2 to [`MAX_POINTS`].
 fn points_in_range(text: &str) -> std::result::Result<usize, String> {
     let n: usize = text
@@ -50,16 +48,6 @@ fn points_in_range(text: &str) -> std::result::Result<usize, String> {
             "{n} is out of range: the grid takes 2 to {MAX_POINTS} points"
         ))
     }
-}
-
-fn grid(args: &LinearArgs) -> Result<Vec<f64>> {
-    if !(2..=MAX_POINTS).contains(&args.points) {
-        anyhow::bail!(magdamp_scenario::ScenarioError::BadValue {
-            key: "--points".into(),
-            reason: format!("must be 2 to {MAX_POINTS}"),
-        });
-    }
-    Ok(lin::grid(args.f_min, args.f_max, args.points, &args.at)?)
 }
 
 fn bode(id: &str, title: &str, input: usize, passive: &[Curve], lqr: &[Curve]) -> Figure {
@@ -121,24 +109,18 @@ fn outputs(dir: &Path) -> Vec<PathBuf> {
 pub fn run(args: &LinearArgs) -> Result<()> {
     let files = outputs(&args.out);
     output::clear(&files)?;
-    let freqs = grid(args)?;
+    let freqs = lin::grid(args.f_min, args.f_max, args.points, &args.at)?;
     let scenario = args.overrides.load(&args.scenario)?;
-    let an = lin::analyse(&scenario)?;
-    let report = lin::report(&scenario, &an);
-    let own = magdamp_study::linear_loop::analyse(&scenario, &freqs, None, 4000)?;
+    let study = lin::study(&scenario, &freqs)?;
+    let (an, report, own) = (&study.analysis, &study.report, &study.own);
 
     let written = (|| -> Result<()> {
-        let passive = lin::responses(&an.open, &freqs);
-        let lqr_curves = lin::responses(&an.closed, &freqs);
         output::write_text(
             &args.out.join("frequency_response.csv"),
-            &lin::frequency_response_csv(&passive, &lqr_curves),
+            &study.frequency_response_csv(),
         )?;
-        output::write_text(
-            &args.out.join("eigenvalues.csv"),
-            &lin::eigenvalues_csv(&report),
-        )?;
-        output::write_json(&args.out.join("linear.json"), &report)?;
+        output::write_text(&args.out.join("eigenvalues.csv"), &study.eigenvalues_csv())?;
+        output::write_json(&args.out.join("linear.json"), report)?;
 
         for (id, title, input) in [
             ("bode_road", "Frequency response to road displacement", 0),
@@ -148,13 +130,13 @@ pub fn run(args: &LinearArgs) -> Result<()> {
                 id,
                 &format!("{title}: {}", scenario.name),
                 input,
-                &passive,
-                &lqr_curves,
+                &study.passive,
+                &study.lqr,
             )
             .save(&args.out)
             .with_context(|| format!("figure {id}"))?;
         }
-        crate::linear_loop::write(&args.out, &own, &scenario.name)?;
+        crate::linear_loop::write(&args.out, own, &scenario.name)?;
         Ok(())
     })();
     written.inspect_err(|_| {
@@ -206,7 +188,7 @@ pub fn run(args: &LinearArgs) -> Result<()> {
             "stationary RMS: computed for an ISO 8608 road with method \"filtered-noise\" only"
         ),
     }
-    for line in crate::linear_loop::summary(&own) {
+    for line in crate::linear_loop::summary(own) {
         println!("{line}");
     }
     println!("written: {}", args.out.display());

@@ -3,12 +3,14 @@
 //! `loop_frequency_response.csv`, `loop_bode.svg/png` and `loop_step.svg/png`.
 
 use anyhow::{Context, Result};
+use magdamp_core::metrics::reduction_percent;
 use magdamp_report::plot::{
     Axis, Figure, Legend, Panel, Series, Style, PASSIVE, REFERENCE, SEMI_ACTIVE,
 };
 use magdamp_scenario::output;
-use magdamp_study::linear_loop::{LoopReport, OwnLoop, TimeResponse, RESPONSE_OUTPUTS};
-use std::fmt::Write as _;
+use magdamp_study::linear_loop::{
+    frequency_csv, step_csv, LoopReport, OwnLoop, TimeResponse, RESPONSE_OUTPUTS,
+};
 use std::path::{Path, PathBuf};
 
 /// Every file this part of `magdamp linear` may write in `dir`.
@@ -26,53 +28,6 @@ pub fn outputs(dir: &Path) -> Vec<PathBuf> {
         v.push(dir.join(format!("{id}.png")));
     }
     v
-}
-
-fn step_csv(r: &LoopReport) -> String {
-    let mut s = String::from("response,time_s");
-    for prefix in ["loop", "passive"] {
-        for (_, name, unit) in RESPONSE_OUTPUTS {
-            let _ = write!(
-                s,
-                ",{prefix}_{name}_{}",
-                unit.replace("/s^2", "_s2").replace('/', "_")
-            );
-        }
-    }
-    let _ = writeln!(s, ",command_{}", r.command_unit);
-    for (label, t) in [("road_step", &r.step), ("force_impulse", &r.impulse)] {
-        for (k, time) in t.time_s.iter().enumerate() {
-            let _ = write!(s, "{label},{time:?}");
-            for series in t.closed.iter().chain(&t.passive) {
-                let _ = write!(s, ",{:?}", series[k]);
-            }
-            let _ = writeln!(s, ",{:?}", t.command[k]);
-        }
-    }
-    s
-}
-
-fn frequency_csv(r: &LoopReport) -> String {
-    let mut s = String::from("frequency_hz");
-    for prefix in ["loop", "passive"] {
-        for (_, name, _) in RESPONSE_OUTPUTS {
-            let _ = write!(s, ",{prefix}_{name}_magnitude,{prefix}_{name}_phase_deg");
-        }
-    }
-    s += ",loop_transfer_magnitude,loop_transfer_phase_deg\n";
-    for p in &r.frequency {
-        let _ = write!(s, "{:?}", p.frequency_hz);
-        for (m, ph) in p.closed.iter().chain(&p.passive) {
-            let _ = write!(s, ",{m:?},{ph:?}");
-        }
-        match p.loop_transfer {
-            Some((m, ph)) => {
-                let _ = writeln!(s, ",{m:?},{ph:?}");
-            }
-            None => s += ",,\n",
-        }
-    }
-    s
 }
 
 fn unit_per_road(unit: &str) -> String {
@@ -319,7 +274,7 @@ pub fn summary(own: &OwnLoop) -> Vec<String> {
     if let Some(rms) = &r.stationary_rms {
         match &rms.closed {
             Some(c) => {
-                let red = |p: f64, s: f64| 100.0 * (p.abs() - s.abs()) / p.abs();
+                let red = |p: f64, s: f64| reduction_percent(p, s).unwrap_or(f64::NAN);
                 let p = &rms.passive;
                 v.push(format!(
                     "  stationary RMS, {} loop vs passive: body acceleration {:.4} vs {:.4} m/s^2 (reduction {:.1} %), deflection {:.3} vs {:.3} mm ({:.1} %), tyre load {:.1} vs {:.1} N ({:.1} %), body displacement {:.3} vs {:.3} mm ({:.1} %)",

@@ -4,15 +4,6 @@ use magdamp_core::metrics::{difference, reduction_percent, WindowStats};
 use magdamp_core::{Comparison, Scenario};
 use std::fmt::Write;
 
-/// The driver mode as a word ("voltage", "current", "force"), for headers.
-pub fn mode_name(mode: magdamp_core::DriveMode) -> &'static str {
-    match mode {
-        magdamp_core::DriveMode::Voltage => "voltage",
-        magdamp_core::DriveMode::Current => "current",
-        magdamp_core::DriveMode::Force => "force",
-    }
-}
-
 fn pct(v: Option<f64>) -> String {
     v.map_or("—".to_string(), |p| format!("{p:.3} %"))
 }
@@ -77,7 +68,7 @@ pub fn render(scenario: &Scenario, c: &Comparison) -> String {
         "{}: passive against {} (driver in {} mode), seed {}, {} s",
         scenario.name,
         scenario.controller.kind(),
-        mode_name(scenario.quarter_car.driver.mode),
+        scenario.quarter_car.driver.mode.name(),
         scenario.simulation.seed,
         trim(scenario.simulation.duration)
     );

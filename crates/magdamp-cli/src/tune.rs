@@ -147,7 +147,17 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         max_tire_load_rms: limits.1,
         max_iterations: args.iterations,
     };
-    let opt = tune::optimise(&scenario, gains, &settings, Spinner::new("tune"))?;
+    let text = source.resolved_text()?;
+    let outcome = tune::tune(
+        &scenario,
+        &text,
+        &source.base_dir,
+        &args.scenario,
+        gains,
+        &settings,
+        Spinner::new("tune"),
+    )?;
+    let (opt, toml_text) = (&outcome.tuned, &outcome.toml);
     let Tuned {
         gains: _,
         passive,
@@ -156,11 +166,8 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         history,
         iterations,
         termination: _,
-    } = &opt;
+    } = opt;
     let seeds = &settings.seeds;
-    let note = tune::tuned_note(&args.scenario, objective, seeds);
-    let (text, base_dir) = (source.resolved_text()?, source.base_dir.clone());
-    let toml_text = opt.tuned_file(&scenario, &text, &base_dir, &note)?;
 
     let best_eval = best.result.as_ref().context("no successful evaluation")?;
     let csv = opt.history_csv();
@@ -169,7 +176,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     let written = (|| -> Result<()> {
         output::write_text(&args.out.join("history.csv"), &csv)?;
         output::write_json(&args.out.join("tune.json"), &report)?;
-        output::write_text(&args.out.join("tuned.toml"), &toml_text)?;
+        output::write_text(&args.out.join("tuned.toml"), toml_text)?;
         Ok(())
     })();
     written.inspect_err(|_| {

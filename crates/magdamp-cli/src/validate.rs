@@ -5,8 +5,8 @@ use anyhow::{Context, Result};
 use clap::Args;
 use magdamp_bench::validate::{read_record, validate};
 use magdamp_report::plot::{Axis, Figure, Panel, Series, PASSIVE, SEMI_ACTIVE};
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use magdamp_scenario::output;
+use std::path::PathBuf;
 
 /// Validate the model against a measured record (the paper's §6.1).
 #[derive(Args)]
@@ -48,28 +48,11 @@ fn lift(e: magdamp_bench::BenchError) -> anyhow::Error {
     }
 }
 
-fn write_csv(path: &Path, header: &str, rows: impl Iterator<Item = String>) -> Result<()> {
-    let tmp = path.with_extension("partial");
-    let mut f = std::io::BufWriter::new(
-        std::fs::File::create(&tmp).with_context(|| tmp.display().to_string())?,
-    );
-    writeln!(f, "{header}")?;
-    for r in rows {
-        writeln!(f, "{r}")?;
-    }
-    f.into_inner()
-        .map_err(|e| e.into_error())?
-        .sync_all()
-        .with_context(|| tmp.display().to_string())?;
-    std::fs::rename(&tmp, path).with_context(|| path.display().to_string())?;
-    Ok(())
-}
-
 /// Runs `validate`.
 pub fn run(args: ValidateArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out).with_context(|| args.out.display().to_string())?;
     let stale: Vec<PathBuf> = OUTPUTS.iter().map(|f| args.out.join(f)).collect();
-    magdamp_scenario::output::clear(&stale)?;
+    output::clear(&stale)?;
     let scenario = args.overrides.load(&args.scenario)?;
     let record = read_record(
         &args.measured,
@@ -80,14 +63,14 @@ pub fn run(args: ValidateArgs) -> Result<()> {
     .map_err(lift)?;
     let v = validate(&scenario, &record).map_err(lift)?;
 
-    write_csv(
+    output::write_lines(
         &args.out.join("overlay.csv"),
         "t_s,measured_m,simulated_m,error_m",
         v.overlay
             .iter()
             .map(|(t, m, s)| format!("{t:?},{m:?},{s:?},{:?}", s - m)),
     )?;
-    write_csv(
+    output::write_lines(
         &args.out.join("peaks.csv"),
         "start_s,end_s,measured_peak_m,simulated_peak_m,measured_trough_m,simulated_trough_m",
         v.windows.iter().map(|w| {
@@ -102,7 +85,7 @@ pub fn run(args: ValidateArgs) -> Result<()> {
             )
         }),
     )?;
-    magdamp_scenario::output::write_json(&args.out.join("validation.json"), &v)?;
+    output::write_json(&args.out.join("validation.json"), &v)?;
 
     let mm = |f: fn(&(f64, f64, f64)) -> f64| -> Vec<(f64, f64)> {
         v.overlay.iter().map(|r| (r.0, f(r) * 1e3)).collect()

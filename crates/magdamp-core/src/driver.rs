@@ -33,6 +33,15 @@ impl DriveMode {
             DriveMode::Force => "N",
         }
     }
+
+    /// The mode as a word, as scenarios write it (`driver.mode`): `voltage`, `current`, `force`.
+    pub fn name(self) -> &'static str {
+        match self {
+            DriveMode::Voltage => "voltage",
+            DriveMode::Current => "current",
+            DriveMode::Force => "force",
+        }
+    }
 }
 
 /// Driver limits.

@@ -382,21 +382,15 @@ fn presets() -> Vec<(&'static str, &'static str)> {
         .collect()
 }
 
-/// A preset's TOML text (what `magdamp show` prints).
+/// What `magdamp show` prints for a scenario (a preset, a path, TOML text or a dict): its TOML
+/// as written and, when it gives hardware by geometry (`[coil.winding]`, `magnet.grade`), the
+/// values that resolves to as comments.
 #[pyfunction]
-fn show(name: &str) -> PyResult<&'static str> {
-    magdamp_scenario::preset(name)
-        .map(|p| p.toml)
-        .ok_or_else(|| {
-            to_py(anyhow::Error::from(LoadError::NotFound {
-                name: name.to_string(),
-                available: magdamp_scenario::PRESETS
-                    .iter()
-                    .map(|p| p.name)
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            }))
-        })
+#[pyo3(signature = (scenario, base_dir = None))]
+fn show(scenario: &Bound<'_, PyAny>, base_dir: Option<&str>) -> PyResult<String> {
+    source_from(scenario, base_dir, &[], None)?
+        .show()
+        .map_err(|e| to_py(e.into()))
 }
 
 /// Text (TOML) or a path, from a `str`, a path-like or a dict; for sweep files.
@@ -444,16 +438,23 @@ struct Sweep {
 
 #[pymethods]
 impl Sweep {
+    /// `against_passive`: each run also runs its passive twin on the same seed, and its row
+    /// holds the reductions against it (`magdamp sweep --against-passive`).
     #[new]
-    #[pyo3(signature = (spec, base_dir = None))]
-    fn new(spec: &Bound<'_, PyAny>, base_dir: Option<&str>) -> PyResult<Sweep> {
-        let spec = match spec_source(spec)? {
+    #[pyo3(signature = (spec, base_dir = None, against_passive = false))]
+    fn new(
+        spec: &Bound<'_, PyAny>,
+        base_dir: Option<&str>,
+        against_passive: bool,
+    ) -> PyResult<Sweep> {
+        let mut spec = match spec_source(spec)? {
             SpecSource::Path(p) => magdamp_batch::load_spec(Path::new(&p)),
             SpecSource::Text(text, origin) => {
                 magdamp_batch::parse_spec(&text, origin, Path::new(base_dir.unwrap_or(".")))
             }
         }
         .map_err(sweep_err)?;
+        spec.against_passive = against_passive;
         let plan = Plan::new(spec).map_err(sweep_err)?;
         plan.validate().map_err(sweep_err)?;
         Ok(Sweep { plan })
@@ -493,7 +494,7 @@ impl Sweep {
         }));
         k.extend(["int", "str"]);
         k.extend(
-            magdamp_batch::columns::metric_names()
+            magdamp_batch::columns::metric_columns(&self.plan.spec)
                 .iter()
                 .map(|_| "float"),
         );
@@ -655,22 +656,40 @@ fn tune(
         max_iterations: iterations,
     };
     let text = source.resolved_text().map_err(|e| to_py(e.into()))?;
-    let base_dir = source.base_dir.clone();
+    let base_dir = &source.base_dir;
     py.detach(|| {
-        let t = tune::optimise(&sc, gains, &settings, tune::Unobserved)?;
-        let note = tune::tuned_note(label, objective, &settings.seeds);
-        let toml_text = t.tuned_file(&sc, &text, &base_dir, &note)?;
+        let out = tune::tune(
+            &sc,
+            &text,
+            base_dir,
+            label,
+            gains,
+            &settings,
+            tune::Unobserved,
+        )?;
         Ok((
-            json_text(&t.report(&sc, &settings))?,
-            t.history_csv(),
-            toml_text,
+            json_text(&out.tuned.report(&sc, &settings))?,
+            out.tuned.history_csv(),
+            out.toml,
         ))
     })
     .map_err(study_err)
 }
 
-/// `magdamp linear`: returns `(linear_json, eigenvalues_csv, frequency_response_csv)`, the
-/// texts of the files the CLI writes, on the CLI's grid (`f_min … f_max`, `points`, `at`).
+/// What `magdamp linear` writes: the texts of `linear.json`, `eigenvalues.csv`,
+/// `frequency_response.csv`, `own_loop.json`, and of `loop_step.csv` and
+/// `loop_frequency_response.csv` (`None` where the scenario's loop has no linear form).
+type LinearTexts = (
+    String,
+    String,
+    String,
+    String,
+    Option<String>,
+    Option<String>,
+);
+
+/// `magdamp linear`: the texts of the files the CLI writes ([`LinearTexts`]), on the CLI's grid
+/// (`f_min … f_max`, `points`, `at`).
 #[pyfunction]
 #[pyo3(signature = (scenario, f_min = 0.1, f_max = 100.0, points = 300, at = Vec::new(), base_dir = None, set = Vec::new(), seed = None))]
 #[allow(clippy::too_many_arguments)]
@@ -684,18 +703,21 @@ fn linear(
     base_dir: Option<&str>,
     set: Vec<String>,
     seed: Option<u64>,
-) -> PyResult<(String, String, String)> {
-    use magdamp_study::linear as lin;
+) -> PyResult<LinearTexts> {
+    use magdamp_study::{linear as lin, linear_loop};
     let freqs = lin::grid(f_min, f_max, points, &at).map_err(study_err)?;
     let sc = scenario_from(scenario, base_dir, &set, seed)?;
     py.detach(|| {
-        let an = lin::analyse(&sc)?;
-        let report = lin::report(&sc, &an);
-        let csv = lin::frequency_response_csv(
-            &lin::responses(&an.open, &freqs),
-            &lin::responses(&an.closed, &freqs),
-        );
-        Ok((json_text(&report)?, lin::eigenvalues_csv(&report), csv))
+        let study = lin::study(&sc, &freqs)?;
+        let own = study.own.linear();
+        Ok((
+            json_text(&study.report)?,
+            study.eigenvalues_csv(),
+            study.frequency_response_csv(),
+            json_text(&study.own)?,
+            own.map(linear_loop::step_csv),
+            own.map(linear_loop::frequency_csv),
+        ))
     })
     .map_err(study_err)
 }

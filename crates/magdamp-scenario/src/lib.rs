@@ -155,17 +155,7 @@ pub fn with_hardware(
 /// it gives hardware by geometry, the values that resolves to as TOML comments (the text still
 /// reads back as the same scenario).
 pub fn show(path_or_preset: &str) -> Result<String> {
-    let source = Source::open(path_or_preset)?;
-    let (scenario, resolved) = with_hardware(source.table, &source.base_dir)?;
-    let mut out = source.text;
-    if !resolved.is_empty() {
-        if !out.ends_with('\n') {
-            out.push('\n');
-        }
-        out.push('\n');
-        out.push_str(&hardware::comment_block(&resolved, &scenario));
-    }
-    Ok(out)
+    Source::open(path_or_preset)?.show()
 }
 
 /// `top` with its `preset = "…"` applied (the preset's table with `top` laid over it).
@@ -303,6 +293,21 @@ impl Source {
         }
         table.insert(last.to_string(), value);
         Ok(())
+    }
+
+    /// What `magdamp show` prints for this text (its overrides aside): the TOML as written and,
+    /// when it gives hardware by geometry, the values that resolves to as TOML comments.
+    pub fn show(&self) -> Result<String> {
+        let (scenario, resolved) = with_hardware(self.table.clone(), &self.base_dir)?;
+        let mut out = self.text.clone();
+        if !resolved.is_empty() {
+            if !out.ends_with('\n') {
+                out.push('\n');
+            }
+            out.push('\n');
+            out.push_str(&hardware::comment_block(&resolved, &scenario));
+        }
+        Ok(out)
     }
 
     /// Sets `simulation.seed` (the road's random seed).

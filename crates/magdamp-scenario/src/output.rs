@@ -270,6 +270,18 @@ pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
     write_atomic(path, |out| out.write_all(bytes))
 }
 
+/// Writes a CSV (or any text of lines): `header`, then each of `rows`, each line ended by a
+/// newline, streamed through a temporary file renamed into place (see [`write_bytes`]).
+pub fn write_lines(path: &Path, header: &str, rows: impl Iterator<Item = String>) -> Result<()> {
+    write_atomic(path, |out| {
+        writeln!(out, "{header}")?;
+        for r in rows {
+            writeln!(out, "{r}")?;
+        }
+        Ok(())
+    })
+}
+
 /// Writes any serialisable value as pretty JSON (`summary.json`, `comparison.json`).
 pub fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
     write_atomic(path, |out| {

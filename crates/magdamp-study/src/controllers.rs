@@ -94,6 +94,15 @@ pub struct Entry {
     pub reduction_percent: Reductions,
 }
 
+impl Entry {
+    /// Whether the law asks for a force (sky/groundhook, hybrid, LQR), so that its wanted force
+    /// RMS means something beside the delivered one; passive, PID, constant and scheduled
+    /// command the driver directly.
+    pub fn asks_for_force(&self) -> bool {
+        !matches!(self.kind, "passive" | "pid" | "constant" | "scheduled")
+    }
+}
+
 /// Reductions against passive, %; positive is better.
 #[derive(Clone, Debug, Serialize)]
 pub struct Reductions {
@@ -227,11 +236,7 @@ pub fn compare_controllers<O: Observe<TuneState> + 'static>(
         }
         _ => notes.push(format!(
             "PID omitted: the paper preset's gains are in A (current mode); this scenario's driver is in {} mode",
-            match qc.driver.mode {
-                DriveMode::Voltage => "voltage",
-                DriveMode::Current => "current",
-                DriveMode::Force => "force",
-            }
+            qc.driver.mode.name()
         )),
     }
     let own =
@@ -323,4 +328,39 @@ pub fn compare_controllers<O: Observe<TuneState> + 'static>(
         notes,
         entries,
     })
+}
+
+impl ControllerComparison {
+    /// The text of `comparison.csv`: one row per contender, values in SI, reductions in %.
+    pub fn csv(&self) -> String {
+        let mut csv = String::from(
+            "controller,kind,body_acc_rms_m_s2,comfort_wk_rms_m_s2,body_disp_rms_m,deflection_rms_m,tire_load_rms_n,\
+             coil_loss_w,wanted_force_rms_n,coil_force_rms_n,body_acc_reduction_pct,comfort_reduction_pct,\
+             body_disp_reduction_pct,deflection_reduction_pct,tire_load_reduction_pct,gains\n",
+        );
+        let opt_s = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:?}"));
+        for e in &self.entries {
+            let (m, r) = (&e.metrics, &e.reduction_percent);
+            csv += &format!(
+                "\"{}\",{},{:?},{},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{},{:?},{:?},{:?},\"{}\"\n",
+                e.name,
+                e.kind,
+                m.body_acc_rms_m_s2,
+                opt_s(m.comfort_wk_rms_m_s2),
+                m.body_disp_rms_m,
+                m.deflection_rms_m,
+                m.tire_load_rms_n,
+                m.coil_loss_w,
+                m.wanted_force_rms_n,
+                m.coil_force_rms_n,
+                r.body_acc,
+                opt_s(r.comfort_wk),
+                r.body_disp,
+                r.deflection,
+                r.tire_load,
+                e.gains
+            );
+        }
+        csv
+    }
 }

@@ -234,11 +234,7 @@ pub fn report(scenario: &Scenario, an: &Analysis) -> LinearReport {
     let (q, r, n) = lqr::weights(&an.open, &cfg);
     LinearReport {
         scenario: scenario.name.clone(),
-        driver_mode: match qc.driver.mode {
-            magdamp_core::DriveMode::Voltage => "voltage",
-            magdamp_core::DriveMode::Current => "current",
-            magdamp_core::DriveMode::Force => "force",
-        },
+        driver_mode: qc.driver.mode.name(),
         magnet_stiffness_n_per_m: if qc.has_magnet() {
             qc.magnet.dforce_dz(qc.magnet.static_gap, 0.0)
         } else {
@@ -265,8 +261,11 @@ pub fn report(scenario: &Scenario, an: &Analysis) -> LinearReport {
     }
 }
 
-/// The log-spaced frequency grid `f_min … f_max` of `points` points with the `extra`
-/// frequencies, sorted, without repeats. The keys of errors are the CLI's flags.
+/// The most points a frequency grid takes.
+pub const MAX_POINTS: usize = 100_000;
+
+/// The log-spaced frequency grid `f_min … f_max` of `points` points (2 to [`MAX_POINTS`]) with
+/// the `extra` frequencies, sorted, without repeats. The keys of errors are the CLI's flags.
 pub fn grid(f_min: f64, f_max: f64, points: usize, extra: &[f64]) -> Result<Vec<f64>> {
     let bad = |what: &str| {
         StudyError::bad(
@@ -277,8 +276,11 @@ pub fn grid(f_min: f64, f_max: f64, points: usize, extra: &[f64]) -> Result<Vec<
     if !(f_min > 0.0 && f_max > f_min && f_max.is_finite()) {
         return Err(bad("--f-min/--f-max"));
     }
-    if points < 2 {
-        return Err(bad("--points"));
+    if !(2..=MAX_POINTS).contains(&points) {
+        return Err(StudyError::bad(
+            "--points",
+            format!("must be 2 to {MAX_POINTS}"),
+        ));
     }
     let mut f: Vec<f64> = (0..points)
         .map(|k| f_min * (f_max / f_min).powf(k as f64 / (points - 1) as f64))
@@ -373,4 +375,48 @@ pub fn eigenvalues_csv(report: &LinearReport) -> String {
         }
     }
     eig
+}
+
+/// Everything `magdamp linear` computes on one frequency grid: the linearised plant passive and
+/// with the LQR loop closed, and the scenario's own loop at its control period. The CLI writes
+/// its files from this; the Python package returns the same texts.
+pub struct LinearStudy {
+    /// The model, its LQR design and the closed loop.
+    pub analysis: Analysis,
+    /// What `linear.json` holds.
+    pub report: LinearReport,
+    /// The passive curves on the grid.
+    pub passive: Vec<Curve>,
+    /// The LQR loop's curves on the grid.
+    pub lqr: Vec<Curve>,
+    /// The scenario's own loop (`own_loop.json`, `loop_step.csv`,
+    /// `loop_frequency_response.csv`).
+    pub own: crate::linear_loop::OwnLoop,
+}
+
+/// The linear study of `scenario` on the frequency grid `freqs` (Hz; see [`grid`]).
+pub fn study(scenario: &Scenario, freqs: &[f64]) -> Result<LinearStudy> {
+    let analysis = analyse(scenario)?;
+    let report = report(scenario, &analysis);
+    let own =
+        crate::linear_loop::analyse(scenario, freqs, None, crate::linear_loop::RESPONSE_SAMPLES)?;
+    Ok(LinearStudy {
+        passive: responses(&analysis.open, freqs),
+        lqr: responses(&analysis.closed, freqs),
+        analysis,
+        report,
+        own,
+    })
+}
+
+impl LinearStudy {
+    /// The text of `frequency_response.csv`.
+    pub fn frequency_response_csv(&self) -> String {
+        frequency_response_csv(&self.passive, &self.lqr)
+    }
+
+    /// The text of `eigenvalues.csv`.
+    pub fn eigenvalues_csv(&self) -> String {
+        eigenvalues_csv(&self.report)
+    }
 }

@@ -12,6 +12,7 @@ use magdamp_core::road::{Iso8608Method, RoadSpec};
 use magdamp_core::{ControllerSpec, Scenario, StateSpace};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
+use std::fmt::Write as _;
 
 /// Outputs in the responses, as named in files: (index in the loop's outputs, name, unit).
 pub const RESPONSE_OUTPUTS: [(usize, &str, &str); 4] = [
@@ -265,6 +266,70 @@ pub enum OwnLoop {
         /// Why.
         reason: String,
     },
+}
+
+impl OwnLoop {
+    /// The analysis, if the loop is linear.
+    pub fn linear(&self) -> Option<&LoopReport> {
+        match self {
+            OwnLoop::Linear(r) => Some(r),
+            OwnLoop::NotLinear { .. } => None,
+        }
+    }
+}
+
+/// The most samples the time responses keep (`magdamp linear`'s `loop_step.csv`).
+pub const RESPONSE_SAMPLES: usize = 4000;
+
+/// The text of `loop_step.csv`: the road step and the force impulse, the loop beside passive,
+/// one row per kept tick.
+pub fn step_csv(r: &LoopReport) -> String {
+    let mut s = String::from("response,time_s");
+    for prefix in ["loop", "passive"] {
+        for (_, name, unit) in RESPONSE_OUTPUTS {
+            let _ = write!(
+                s,
+                ",{prefix}_{name}_{}",
+                unit.replace("/s^2", "_s2").replace('/', "_")
+            );
+        }
+    }
+    let _ = writeln!(s, ",command_{}", r.command_unit);
+    for (label, t) in [("road_step", &r.step), ("force_impulse", &r.impulse)] {
+        for (k, time) in t.time_s.iter().enumerate() {
+            let _ = write!(s, "{label},{time:?}");
+            for series in t.closed.iter().chain(&t.passive) {
+                let _ = write!(s, ",{:?}", series[k]);
+            }
+            let _ = writeln!(s, ",{:?}", t.command[k]);
+        }
+    }
+    s
+}
+
+/// The text of `loop_frequency_response.csv`: per frequency the loop's and the passive car's
+/// response to road displacement, and the loop transfer `L` (empty where undefined).
+pub fn frequency_csv(r: &LoopReport) -> String {
+    let mut s = String::from("frequency_hz");
+    for prefix in ["loop", "passive"] {
+        for (_, name, _) in RESPONSE_OUTPUTS {
+            let _ = write!(s, ",{prefix}_{name}_magnitude,{prefix}_{name}_phase_deg");
+        }
+    }
+    s += ",loop_transfer_magnitude,loop_transfer_phase_deg\n";
+    for p in &r.frequency {
+        let _ = write!(s, "{:?}", p.frequency_hz);
+        for (m, ph) in p.closed.iter().chain(&p.passive) {
+            let _ = write!(s, ",{m:?},{ph:?}");
+        }
+        match p.loop_transfer {
+            Some((m, ph)) => {
+                let _ = writeln!(s, ",{m:?},{ph:?}");
+            }
+            None => s += ",,\n",
+        }
+    }
+    s
 }
 
 /// The command limit of the scenario's controller.

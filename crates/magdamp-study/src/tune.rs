@@ -785,8 +785,11 @@ pub fn optimise<O: Observe<TuneState> + 'static>(
 }
 
 /// The scenario TOML `text` (read from folder `dir`) with its `[controller]` set to `tuned`'s
-/// kind and the tuned `values` (bare SI numbers), its name marked "(tuned)" and `note` on top. A
-/// recorded road's relative path is made absolute so that the file runs from anywhere.
+/// kind and the tuned `values`, its name marked "(tuned)" and `note` on top. A recorded road's
+/// relative path is made absolute so that the file runs from anywhere. Each value is written
+/// with its SI unit in its shortest round-trip form (`sky_damping = "812.3456 N*s/m"`): it reads
+/// back to the same bits, and, unlike a bare number, it is never taken for a unit slip (a skyhook
+/// gain tuned down to 15 N·s/m is not "15 N/(mm/s)").
 pub fn tuned_toml(
     text: &str,
     dir: &std::path::Path,
@@ -818,20 +821,19 @@ pub fn tuned_toml(
         toml::Value::String(tuned.controller.kind().into()),
     );
     for (g, v) in gains.iter().zip(values) {
-        c.insert(g.name().into(), toml::Value::Float(*v));
+        c.insert(g.name().into(), toml::Value::String(with_unit(*v, g.unit)));
     }
     let name = format!("{} (tuned)", tuned.name);
     table.insert("name".into(), toml::Value::String(name));
     let body = toml::to_string(&table)
         .map_err(|e| StudyError::bad("scenario", format!("writing TOML: {e}")))?;
-    Ok(format!(
-        "# {note}\n# Tuned values are bare SI numbers: {}.\n{body}",
-        gains
-            .iter()
-            .map(|g| format!("{} in {}", g.name(), g.unit))
-            .collect::<Vec<_>>()
-            .join(", ")
-    ))
+    Ok(format!("# {note}\n{body}"))
+}
+
+/// `value` in `unit` as a quantity the scenario reader takes back to the same bits: the
+/// shortest round-trip decimal, then the unit (`"-1234.5 A/m"`, `"1e-5 m"`).
+pub fn with_unit(value: f64, unit: &str) -> String {
+    format!("{value:?} {unit}")
 }
 
 impl Tuned {
@@ -862,6 +864,32 @@ impl Tuned {
         }
         Ok(toml_text)
     }
+}
+
+/// A finished tuning with the text of its `tuned.toml`.
+pub struct TuneOutcome {
+    /// The search.
+    pub tuned: Tuned,
+    /// `tuned.toml` (see [`tuned_toml`]), checked to load back to the tuned controller.
+    pub toml: String,
+}
+
+/// Tunes `gains` of `scenario` with `settings` (see [`optimise`]) and writes the tuned scenario
+/// from its resolved TOML `text` (read from folder `dir`); `label` names the scenario in the
+/// file's first comment (as the user gave it: a path or preset name).
+pub fn tune<O: Observe<TuneState> + 'static>(
+    scenario: &Scenario,
+    text: &str,
+    dir: &std::path::Path,
+    label: &str,
+    gains: Vec<Gain>,
+    settings: &TuneSettings,
+    observer: O,
+) -> Result<TuneOutcome> {
+    let tuned = optimise(scenario, gains, settings, observer)?;
+    let note = tuned_note(label, settings.objective, &settings.seeds);
+    let toml = tuned.tuned_file(scenario, text, dir, &note)?;
+    Ok(TuneOutcome { tuned, toml })
 }
 
 /// The comment on top of `tuned.toml`: the command that tuned it.

@@ -88,9 +88,12 @@ def presets() -> dict[str, str]:
     return dict(_magdamp.presets())
 
 
-def show(name: str) -> str:
-    """A preset's TOML text, as ``magdamp show`` prints it."""
-    return _magdamp.show(name)
+def show(scenario: ScenarioLike, *, base_dir: str | os.PathLike | None = None) -> str:
+    """What ``magdamp show`` prints for a preset or scenario (a path, TOML text or a dict): its
+    TOML as written and, when it gives hardware by geometry (``[coil.winding]``,
+    ``magnet.grade``), the values that resolves to (turns, resistance, inductance, coercivity,
+    ...) as TOML comments; the text runs as the scenario itself."""
+    return _magdamp.show(_scenario_arg(scenario), _base_dir(base_dir))
 
 
 class Sweep:
@@ -101,13 +104,16 @@ class Sweep:
     ``0 .. run_count - 1`` in the CLI's order; any subset can be run, in any process, and each row
     is exactly the ``runs.csv`` row ``magdamp sweep`` writes for that run. The GIL is released
     while Rust runs; ``threads`` runs a batch on that many threads (0: one per core).
+    ``against_passive=True`` is ``--against-passive``: each run also runs its passive twin on the
+    same seed and its row gains the reductions against it (``reduction_pct.<metric>.<stat>``
+    columns, ``100 (|passive| - |run|) / |passive|``, positive is better).
     """
 
     def __init__(self, spec: Union[str, "os.PathLike[str]", Mapping[str, Any]], *,
-                 base_dir: str | os.PathLike | None = None):
+                 base_dir: str | os.PathLike | None = None, against_passive: bool = False):
         if isinstance(spec, Mapping) and not isinstance(spec, dict):
             spec = dict(spec)
-        self._plan = _magdamp.Sweep(spec, _base_dir(base_dir))
+        self._plan = _magdamp.Sweep(spec, _base_dir(base_dir), bool(against_passive))
 
     @property
     def name(self) -> str:
@@ -155,26 +161,34 @@ def typed_columns(header: list[str], kinds: list[str], rows: list[list[str]]) ->
 
 
 def sweep(spec: Union[str, "os.PathLike[str]", Mapping[str, Any]], *, runs: Iterable[int] | None = None,
-          threads: int = 0, base_dir: str | os.PathLike | None = None) -> dict[str, np.ndarray]:
+          threads: int = 0, base_dir: str | os.PathLike | None = None,
+          against_passive: bool = False) -> dict[str, np.ndarray]:
     """Run a sweep (all runs, or ``runs``) and return typed columns: ``pandas.DataFrame(sweep(...))``
-    has the rows of ``magdamp sweep``'s ``runs.csv``."""
-    plan = Sweep(spec, base_dir=base_dir)
+    has the rows of ``magdamp sweep``'s ``runs.csv`` (with ``against_passive``: of
+    ``magdamp sweep --against-passive``, with the ``reduction_pct.*`` columns)."""
+    plan = Sweep(spec, base_dir=base_dir, against_passive=against_passive)
     return plan.columns(runs, threads=threads)
 
 
-def _csv_columns(text: str) -> dict[str, np.ndarray]:
+def _csv_columns(text: str | None) -> dict[str, np.ndarray]:
     """A CSV the CLI writes (a header, then rows of numbers and words) as numpy columns: a
-    column whose every cell reads as a number is float64, any other an object array of str."""
+    column whose every cell reads as a number or is empty (and not every cell empty) is
+    float64, NaN for an empty cell; any other an object array of str. ``None`` (a file the CLI
+    does not write) gives no columns."""
     import csv
     import io
 
+    if text is None:
+        return {}
     rows = list(csv.reader(io.StringIO(text)))
     header, body = rows[0], rows[1:]
     out: dict[str, np.ndarray] = {}
     for j, name in enumerate(header):
         cells = [r[j] for r in body]
         try:
-            out[name] = np.array([float(c) for c in cells], dtype=np.float64)
+            if cells and not any(cells):
+                raise ValueError("no numbers")
+            out[name] = np.array([float(c) if c else math.nan for c in cells], dtype=np.float64)
         except ValueError:
             out[name] = np.array(cells, dtype=object)
     return out
@@ -297,11 +311,18 @@ class LinearResult:
     """The linearised plant, as ``magdamp linear`` writes it: ``report`` (``linear.json``: the
     matrices, modes, the LQR design and the stationary RMS on an ISO 8608 road),
     ``eigenvalues`` and ``frequency_response`` (the columns of ``eigenvalues.csv`` and
-    ``frequency_response.csv``)."""
+    ``frequency_response.csv``), and the scenario's own loop sampled at its control period:
+    ``own_loop`` (``own_loop.json``: its law, poles in z and s, gain and phase margins with their
+    crossovers, the stationary RMS on an ISO 8608 road beside passive, or why it has no linear
+    form), ``loop_step`` and ``loop_frequency_response`` (the columns of ``loop_step.csv`` and
+    ``loop_frequency_response.csv``; empty when the loop has no linear form)."""
 
     report: dict
     eigenvalues: dict
     frequency_response: dict
+    own_loop: dict = field(default_factory=dict)
+    loop_step: dict = field(default_factory=dict)
+    loop_frequency_response: dict = field(default_factory=dict)
 
     def response(self, loop: str, input: str, output: str) -> dict[str, np.ndarray]:
         """One curve: ``loop`` "passive" or "lqr", ``input`` "road" or "force", ``output``
@@ -313,17 +334,35 @@ class LinearResult:
             raise KeyError(f"no curve {loop}/{input}/{output}")
         return {k: v[pick] for k, v in fr.items()}
 
+    @property
+    def linear_loop(self) -> bool:
+        """Whether the scenario's own loop has a linear form (and was analysed)."""
+        return self.own_loop.get("status") == "linear"
+
+    def time_response(self, response: str = "road_step") -> dict[str, np.ndarray]:
+        """The scenario's loop beside passive over time: ``"road_step"`` (a 1 m road step) or
+        ``"force_impulse"`` (1 N*s on the body); the ``loop_step.csv`` columns of its rows."""
+        if not self.linear_loop:
+            raise KeyError(f"the scenario's loop has no linear form: {self.own_loop.get('reason')}")
+        ls = self.loop_step
+        pick = ls["response"] == response
+        if not pick.any():
+            raise KeyError(f"no response {response!r} (road_step, force_impulse)")
+        return {k: v[pick] for k, v in ls.items() if k != "response"}
+
 
 def linear(scenario: ScenarioLike, *, f_min: float = 0.1, f_max: float = 100.0, points: int = 300,
            at: Iterable[float] = (), set: Mapping[str, Any] | Iterable[str] | None = None,
            seed: int | None = None, base_dir: str | os.PathLike | None = None) -> LinearResult:
-    """The linearised plant of the scenario, passive and with the LQR loop closed, as
-    ``magdamp linear`` (``--f-min``, ``--f-max``, ``--points``, ``--at``)."""
-    report, eig, fr = _magdamp.linear(_scenario_arg(scenario), float(f_min), float(f_max),
-                                      int(points), [float(x) for x in at], _base_dir(base_dir),
-                                      _overrides(set), seed)
+    """The linearised plant of the scenario, passive and with the LQR loop closed, and the
+    scenario's own loop at its control period, as ``magdamp linear`` (``--f-min``,
+    ``--f-max``, ``--points``, ``--at``)."""
+    report, eig, fr, own, step, loop_fr = _magdamp.linear(
+        _scenario_arg(scenario), float(f_min), float(f_max), int(points), [float(x) for x in at],
+        _base_dir(base_dir), _overrides(set), seed)
     return LinearResult(report=json.loads(report), eigenvalues=_csv_columns(eig),
-                        frequency_response=_csv_columns(fr))
+                        frequency_response=_csv_columns(fr), own_loop=json.loads(own),
+                        loop_step=_csv_columns(step), loop_frequency_response=_csv_columns(loop_fr))
 
 
 @dataclass(frozen=True)
