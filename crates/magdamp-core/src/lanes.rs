@@ -3,11 +3,13 @@
 //! Runs that share the plant and the timing (step, control period, output step, duration,
 //! window) — the seeds of one sweep point, or the points of a sweep over controller or road
 //! settings — differ only in their state, road, sensors and controller. [`simulate_lanes`] runs up
-//! to [`LANES`] of them side by side: the control ticks, the sensors, the controllers and the
-//! recorded rows stay scalar, lane by lane, through the very code [`crate::Simulation`] runs;
-//! between events the RK4 steps of all lanes go through one loop over the lanes whose body is
-//! [`Plant::step_as`] itself, which the compiler turns into vector instructions (AVX-512 or AVX2
-//! when the CPU has them, chosen at run time; SSE2 otherwise).
+//! to [`LANES`] of them side by side. The whole run loop is compiled for the widest vectors the
+//! CPU has (AVX-512 or AVX2, chosen at run time; SSE2 otherwise) with the lanes' states held as a
+//! structure of arrays: the RK4 steps between events go through one loop over the lanes whose
+//! body is [`Plant::step_as`] itself, and the recorded rows' metrics through one loop over the
+//! lanes whose body is the scalar accumulator's own arithmetic; the compiler turns both into
+//! vector instructions. The control ticks (sensors and controllers) and the roads stay scalar,
+//! lane by lane, through the very code [`crate::Simulation`] runs.
 //!
 //! Each lane's numbers are the scalar engine's, bit for bit: a vector instruction rounds each
 //! lane exactly as its scalar form does (IEEE 754 add, multiply, divide; compares and selects
@@ -15,12 +17,16 @@
 //! stops being finite, or whose controller fails, ends with its error; the others run on.
 
 use crate::error::{ModelError, Result};
-use crate::metrics::Summary;
+use crate::metrics::{MetricsLanes, RowLanes, Summary};
 use crate::quarter_car::{Kernel, Plant, State, StepInput};
 use crate::sim::{Scenario, Simulation};
 
 /// Runs stepped together at most.
 pub const LANES: usize = 8;
+
+/// Steps whose road samples are drawn ahead at most: a quiet stretch between events longer
+/// than this is stepped in several blocks.
+const BLOCK: usize = 32;
 
 /// Which instruction set the lane loop uses on this CPU: `"avx512"`, `"avx2"` or `"sse2"`.
 pub fn instruction_set() -> &'static str {
@@ -98,7 +104,7 @@ fn run_group(group: &[Scenario]) -> Vec<Result<Summary>> {
         let first = &group[slots[0]].road;
         let shared_road =
             first.deterministic_at(0.0).is_some() && slots.iter().all(|&i| group[i].road == *first);
-        run_lanes(&mut lanes, shared_road);
+        run_lanes::<LANES>(&mut lanes, shared_road);
         for (lane, i) in lanes.into_iter().zip(slots) {
             results[i] = Some(match lane.failed {
                 Some(e) => Err(e),
@@ -112,105 +118,76 @@ fn run_group(group: &[Scenario]) -> Vec<Result<Summary>> {
         .collect()
 }
 
-/// [`Simulation::run`] for every lane at once: the same events at the same steps (the lanes share
-/// the timing), the quiet steps between them in [`step_block`].
-fn run_lanes(lanes: &mut [Lane], shared_road: bool) {
-    let timing = lanes[0].sim.timing();
-    let steps = timing.steps;
-    let (mut to_control, mut to_output) = (0usize, 0usize);
-    loop {
-        let k = lanes[0].sim.stepper().steps() as usize;
-        let last = k >= steps;
-        if !last && to_control == 0 {
-            to_control = timing.per_control;
-            for lane in lanes.iter_mut().filter(|l| l.failed.is_none()) {
-                if let Err(e) = lane.sim.tick() {
-                    lane.failed = Some(e);
-                }
-            }
+/// [`Simulation::run`] for every lane at once (at most `N`), metrics only, with the loop
+/// compiled for the widest vectors the CPU has.
+fn run_lanes<const N: usize>(lanes: &mut [Lane], shared_road: bool) {
+    assert!(!lanes.is_empty() && lanes.len() <= N);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F, checked just above.
+            return unsafe { run_lanes_avx512::<N>(lanes, shared_road) };
         }
-        if to_output == 0 {
-            to_output = timing.per_output;
-            for lane in lanes.iter_mut().filter(|l| l.failed.is_none()) {
-                lane.sim.record_metrics();
-            }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { run_lanes_avx2::<N>(lanes, shared_road) };
         }
-        to_control = to_control.wrapping_sub(1);
-        to_output = to_output.wrapping_sub(1);
-        if last || lanes.iter().all(|l| l.failed.is_some()) {
-            break;
-        }
-        let quiet = to_control.min(to_output).min(steps - 1 - k);
-        step_block(lanes, quiet + 1, shared_road);
-        to_control = to_control.wrapping_sub(quiet);
-        to_output = to_output.wrapping_sub(quiet);
+    }
+    run_kernels::<N>(lanes, shared_road)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn run_lanes_avx512<const N: usize>(lanes: &mut [Lane], shared_road: bool) {
+    run_kernels::<N>(lanes, shared_road)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn run_lanes_avx2<const N: usize>(lanes: &mut [Lane], shared_road: bool) {
+    run_kernels::<N>(lanes, shared_road)
+}
+
+/// The kernel is matched once, so each arm's loops over the lanes hold straight-line code.
+#[inline(always)]
+fn run_kernels<const N: usize>(lanes: &mut [Lane], shared_road: bool) {
+    match lanes[0].sim.plant().kernel() {
+        Kernel::Current => run_as::<N>(Kernel::Current, lanes, shared_road),
+        Kernel::CurrentLag => run_as::<N>(Kernel::CurrentLag, lanes, shared_road),
+        Kernel::Voltage => run_as::<N>(Kernel::Voltage, lanes, shared_road),
+        Kernel::Force => run_as::<N>(Kernel::Force, lanes, shared_road),
     }
 }
 
 /// The lanes' states, structure of arrays (`y[j][lane]`, `j` as in [`State`]).
-type Soa = [[f64; LANES]; 5];
+type Soa<const N: usize> = [[f64; N]; 5];
 
-/// `n` RK4 steps of every lane that has not failed, each with its held command and its road.
-fn step_block(lanes: &mut [Lane], n: usize, shared_road: bool) {
-    let kernel = lanes[0].sim.stepper().plant().kernel();
-    let h = lanes[0].sim.stepper().step_size();
-    let mut y: Soa = [[0.0; LANES]; 5];
-    let mut road = [0.0; LANES];
-    let mut command = [0.0; LANES];
-    for (l, lane) in lanes.iter().enumerate() {
-        let s = lane.sim.stepper().state();
-        [y[0][l], y[1][l], y[2][l], y[3][l], y[4][l]] = [
-            s.body_disp,
-            s.wheel_disp,
-            s.body_vel,
-            s.wheel_vel,
-            s.current,
-        ];
-        road[l] = lane.sim.stepper().road_now();
-        command[l] = lane.sim.command();
+/// What the lanes hold between events: the states, the road samples now, the held commands.
+struct Group<const N: usize> {
+    y: Soa<N>,
+    road: [f64; N],
+    command: [f64; N],
+}
+
+impl<const N: usize> Group<N> {
+    #[inline(always)]
+    fn state(&self, l: usize) -> State {
+        lane_state(&self.y, l)
     }
-    let live = lanes.len();
-    let k0 = lanes[0].sim.stepper().steps();
-    for i in 0..n {
-        let mut next = road;
-        if shared_road {
-            let r = lanes[0].sim.stepper_mut().next_road_sample();
-            next[..live].fill(r);
-        } else {
-            for (l, lane) in lanes.iter_mut().enumerate() {
-                if lane.failed.is_none() {
-                    next[l] = lane.sim.stepper_mut().next_road_sample();
-                }
-            }
+
+    /// Lane `l` has ended: it rests at zero from now on (finite, so it never trips the checks of
+    /// the live lanes), its results are no longer read.
+    fn retire(&mut self, l: usize) {
+        for y in &mut self.y {
+            y[l] = 0.0;
         }
-        let plant = lanes[0].sim.stepper().plant();
-        step_all(plant, kernel, &mut y, &road, &next, &command, h);
-        road = next;
-        // A sum of finite values is finite: one test for the usual case (as State::non_finite).
-        let k = k0 + i as u64 + 1;
-        for (l, lane) in lanes.iter_mut().enumerate() {
-            let sum = y[0][l] + y[1][l] + y[2][l] + y[3][l] + y[4][l];
-            if sum.is_finite() || lane.failed.is_some() {
-                continue;
-            }
-            let state = lane_state(&y, l);
-            if let Some(variable) = state.non_finite() {
-                lane.failed = Some(ModelError::NonFinite {
-                    time_s: k as f64 * h,
-                    variable,
-                });
-            }
-        }
-    }
-    for (l, lane) in lanes.iter_mut().enumerate() {
-        let state = lane_state(&y, l);
-        lane.sim
-            .stepper_mut()
-            .set_after_steps(state, road[l], n as u64);
+        self.road[l] = 0.0;
+        self.command[l] = 0.0;
     }
 }
 
-fn lane_state(y: &Soa, l: usize) -> State {
+#[inline(always)]
+fn lane_state<const N: usize>(y: &Soa<N>, l: usize) -> State {
     State {
         body_disp: y[0][l],
         wheel_disp: y[1][l],
@@ -220,89 +197,210 @@ fn lane_state(y: &Soa, l: usize) -> State {
     }
 }
 
-/// One RK4 step of every lane, with the loop over the lanes compiled for the widest vectors the
-/// CPU has.
-fn step_all(
-    plant: &Plant,
-    kernel: Kernel,
-    y: &mut Soa,
-    start: &[f64; LANES],
-    end: &[f64; LANES],
-    command: &[f64; LANES],
-    h: f64,
-) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has AVX-512F, checked just above.
-            return unsafe { step_all_avx512(plant, kernel, y, start, end, command, h) };
+#[inline(always)]
+fn set_lane<const N: usize>(y: &mut Soa<N>, l: usize, s: &State) {
+    [y[0][l], y[1][l], y[2][l], y[3][l], y[4][l]] = [
+        s.body_disp,
+        s.wheel_disp,
+        s.body_vel,
+        s.wheel_vel,
+        s.current,
+    ];
+}
+
+/// [`Simulation::run`] with `&mut ()` for every lane: the same events at the same steps (the
+/// lanes share the timing), the quiet steps between them in [`step_block`].
+#[inline(always)]
+fn run_as<const N: usize>(kernel: Kernel, lanes: &mut [Lane], shared_road: bool) {
+    let plant = lanes[0].sim.plant().clone();
+    let timing = lanes[0].sim.timing();
+    let h = lanes[0].sim.stepper().step_size();
+    let steps = timing.steps;
+    let mut metrics = MetricsLanes::<N>::like(lanes[0].sim.metrics());
+    let mut g = Group {
+        y: [[0.0; N]; 5],
+        road: [0.0; N],
+        command: [0.0; N],
+    };
+    for (l, lane) in lanes.iter().enumerate() {
+        set_lane(&mut g.y, l, lane.sim.stepper().state());
+        g.road[l] = lane.sim.stepper().road_now();
+    }
+    let mut buffer = [[0.0; N]; BLOCK + 1];
+    let mut k = lanes[0].sim.stepper().steps() as usize;
+    let (mut to_control, mut to_output) = (0usize, 0usize);
+    loop {
+        let last = k >= steps;
+        if !last && to_control == 0 {
+            to_control = timing.per_control;
+            for (l, lane) in lanes.iter_mut().enumerate() {
+                if lane.failed.is_some() {
+                    continue;
+                }
+                let stepper = lane.sim.stepper_mut();
+                stepper.set_position(g.state(l), g.road[l], k as u64);
+                match lane.sim.tick() {
+                    Ok(()) => g.command[l] = lane.sim.command(),
+                    Err(e) => {
+                        lane.failed = Some(e);
+                        g.retire(l);
+                    }
+                }
+            }
         }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2, checked just above.
-            return unsafe { step_all_avx2(plant, kernel, y, start, end, command, h) };
+        if to_output == 0 {
+            to_output = timing.per_output;
+            metrics.add(&rows(&plant, kernel, &g));
+        }
+        to_control = to_control.wrapping_sub(1);
+        to_output = to_output.wrapping_sub(1);
+        if last || lanes.iter().all(|l| l.failed.is_some()) {
+            break;
+        }
+        // Steps k + 1 ..= k + quiet hold no event (and stay short of the last, `steps`).
+        let quiet = to_control.min(to_output).min(steps - 1 - k);
+        let mut left = quiet + 1;
+        while left > 0 {
+            let n = left.min(BLOCK);
+            step_block(
+                &plant,
+                kernel,
+                lanes,
+                &mut g,
+                &mut buffer,
+                n,
+                shared_road,
+                k,
+                h,
+            );
+            k += n;
+            left -= n;
+        }
+        to_control = to_control.wrapping_sub(quiet);
+        to_output = to_output.wrapping_sub(quiet);
+    }
+    for (l, lane) in lanes.iter_mut().enumerate() {
+        if lane.failed.is_none() {
+            lane.sim
+                .stepper_mut()
+                .set_position(g.state(l), g.road[l], k as u64);
+            lane.sim.set_metrics(metrics.lane(l));
         }
     }
-    step_all_generic(plant, kernel, y, start, end, command, h)
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn step_all_avx512(
-    plant: &Plant,
-    kernel: Kernel,
-    y: &mut Soa,
-    start: &[f64; LANES],
-    end: &[f64; LANES],
-    command: &[f64; LANES],
-    h: f64,
-) {
-    step_all_generic(plant, kernel, y, start, end, command, h)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn step_all_avx2(
-    plant: &Plant,
-    kernel: Kernel,
-    y: &mut Soa,
-    start: &[f64; LANES],
-    end: &[f64; LANES],
-    command: &[f64; LANES],
-    h: f64,
-) {
-    step_all_generic(plant, kernel, y, start, end, command, h)
-}
-
-/// The kernel is matched once, so each arm's loop over the lanes holds one straight-line step.
+/// The values the metrics read from the row now, every lane: [`crate::Stepper::add_metrics`].
 #[inline(always)]
-fn step_all_generic(
+fn rows<const N: usize>(plant: &Plant, kernel: Kernel, g: &Group<N>) -> RowLanes<N> {
+    let mut r = RowLanes {
+        body_disp: [0.0; N],
+        body_acc: [0.0; N],
+        deflection: [0.0; N],
+        tire_force: [0.0; N],
+        voltage: [0.0; N],
+        current: [0.0; N],
+    };
+    for l in 0..N {
+        let s = g.state(l);
+        let e = plant.evaluate_as(kernel, &s, g.road[l], g.command[l]);
+        r.body_disp[l] = s.body_disp;
+        r.body_acc[l] = e.body_acc;
+        r.deflection[l] = s.body_disp - s.wheel_disp;
+        r.tire_force[l] = e.tire_force;
+        r.voltage[l] = e.coil_voltage;
+        r.current[l] = e.coil_current;
+    }
+    r
+}
+
+/// `n` (at most [`BLOCK`]) RK4 steps of every lane, each with its held command and its road,
+/// from step `k0`: [`crate::Stepper::step_n`] for each lane that has not ended. The road
+/// samples are drawn first, lane by lane; the steps then run with the states in vectors.
+///
+/// A non-finite state stays non-finite (each step adds to it), so the lanes are checked once,
+/// after the block; a lane found non-finite there is stepped again alone from the block's start
+/// to find the step and the variable of its error, as the scalar loop reports them.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn step_block<const N: usize>(
     plant: &Plant,
     kernel: Kernel,
-    y: &mut Soa,
-    start: &[f64; LANES],
-    end: &[f64; LANES],
-    command: &[f64; LANES],
+    lanes: &mut [Lane],
+    g: &mut Group<N>,
+    buffer: &mut [[f64; N]; BLOCK + 1],
+    n: usize,
+    shared_road: bool,
+    k0: usize,
     h: f64,
 ) {
-    match kernel {
-        Kernel::Current => lanes_as(plant, Kernel::Current, y, start, end, command, h),
-        Kernel::CurrentLag => lanes_as(plant, Kernel::CurrentLag, y, start, end, command, h),
-        Kernel::Voltage => lanes_as(plant, Kernel::Voltage, y, start, end, command, h),
-        Kernel::Force => lanes_as(plant, Kernel::Force, y, start, end, command, h),
+    buffer[0] = g.road;
+    if shared_road {
+        let stepper = lanes[0].sim.stepper_mut();
+        for b in &mut buffer[1..=n] {
+            *b = [stepper.next_road_sample(); N];
+        }
+    } else {
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            if lane.failed.is_none() {
+                let stepper = lane.sim.stepper_mut();
+                for b in &mut buffer[1..=n] {
+                    b[l] = stepper.next_road_sample();
+                }
+            }
+        }
+    }
+    let start = g.y;
+    for i in 0..n {
+        step_lanes(
+            plant,
+            kernel,
+            &mut g.y,
+            &buffer[i],
+            &buffer[i + 1],
+            &g.command,
+            h,
+        );
+    }
+    g.road = buffer[n];
+    // A sum of finite values is finite: one test for the usual case (as State::non_finite).
+    let mut finite = true;
+    for l in 0..N {
+        let y = &g.y;
+        finite &= (y[0][l] + y[1][l] + y[2][l] + y[3][l] + y[4][l]).is_finite();
+    }
+    if finite {
+        return;
+    }
+    for (l, lane) in lanes.iter_mut().enumerate() {
+        if lane.failed.is_some() || g.state(l).non_finite().is_none() {
+            continue;
+        }
+        let column: Vec<f64> = buffer[..=n].iter().map(|b| b[l]).collect();
+        lane.failed = Some(replay(
+            plant,
+            kernel,
+            lane_state(&start, l),
+            &column,
+            g.command[l],
+            k0,
+            h,
+        ));
+        g.retire(l);
     }
 }
 
+/// One RK4 step of every lane.
 #[inline(always)]
-fn lanes_as(
+fn step_lanes<const N: usize>(
     plant: &Plant,
     kernel: Kernel,
-    y: &mut Soa,
-    start: &[f64; LANES],
-    end: &[f64; LANES],
-    command: &[f64; LANES],
+    y: &mut Soa<N>,
+    start: &[f64; N],
+    end: &[f64; N],
+    command: &[f64; N],
     h: f64,
 ) {
-    for l in 0..LANES {
+    for l in 0..N {
         let mut state = lane_state(y, l);
         let input = StepInput {
             road_start: start[l],
@@ -310,12 +408,40 @@ fn lanes_as(
             command: command[l],
         };
         plant.step_as(kernel, &mut state, &input, h);
-        [y[0][l], y[1][l], y[2][l], y[3][l], y[4][l]] = [
-            state.body_disp,
-            state.wheel_disp,
-            state.body_vel,
-            state.wheel_vel,
-            state.current,
-        ];
+        set_lane(y, l, &state);
+    }
+}
+
+/// The error of a lane whose state is no longer finite after a block: its steps again from the
+/// block's start (`state`, step `k0`) over the road samples `road`, stopping where
+/// [`crate::Stepper::step_n`] stops.
+#[cold]
+fn replay(
+    plant: &Plant,
+    kernel: Kernel,
+    mut state: State,
+    road: &[f64],
+    command: f64,
+    k0: usize,
+    h: f64,
+) -> ModelError {
+    for (i, w) in road.windows(2).enumerate() {
+        let input = StepInput {
+            road_start: w[0],
+            road_end: w[1],
+            command,
+        };
+        plant.step_as(kernel, &mut state, &input, h);
+        if let Some(variable) = state.non_finite() {
+            return ModelError::NonFinite {
+                time_s: (k0 + i + 1) as u64 as f64 * h,
+                variable,
+            };
+        }
+    }
+    // Not reached: the state was not finite at the block's end, and stays so once it is not.
+    ModelError::NonFinite {
+        time_s: (k0 + road.len() - 1) as u64 as f64 * h,
+        variable: state.non_finite().unwrap_or("the state"),
     }
 }

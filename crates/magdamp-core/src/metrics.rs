@@ -316,6 +316,148 @@ impl MetricsAccumulator {
     }
 }
 
+/// [`Accumulator`] for `N` runs at once, one per lane (structure of arrays); the counts are the
+/// same in every lane (the lanes share the output grid).
+#[derive(Clone, Copy, Debug)]
+struct AccumulatorLanes<const N: usize> {
+    sum_sq: [f64; N],
+    max: [f64; N],
+    min: [f64; N],
+    count: u64,
+}
+
+impl<const N: usize> Default for AccumulatorLanes<N> {
+    fn default() -> Self {
+        AccumulatorLanes {
+            sum_sq: [0.0; N],
+            max: [f64::NEG_INFINITY; N],
+            min: [f64::INFINITY; N],
+            count: 0,
+        }
+    }
+}
+
+impl<const N: usize> AccumulatorLanes<N> {
+    /// [`Accumulator::add`] in every lane: the same operations.
+    #[inline(always)]
+    fn add(&mut self, x: &[f64; N]) {
+        for l in 0..N {
+            self.sum_sq[l] += x[l] * x[l];
+            self.max[l] = self.max[l].max(x[l]);
+            self.min[l] = self.min[l].min(x[l]);
+        }
+        self.count += 1;
+    }
+
+    fn lane(&self, l: usize) -> Accumulator {
+        Accumulator {
+            sum_sq: self.sum_sq[l],
+            max: self.max[l],
+            min: self.min[l],
+            count: self.count,
+        }
+    }
+}
+
+/// The values of one recorded row that the metrics read, for `N` runs at once (one per lane):
+/// what [`MetricsAccumulator::add_values`] takes.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RowLanes<const N: usize> {
+    pub body_disp: [f64; N],
+    pub body_acc: [f64; N],
+    pub deflection: [f64; N],
+    pub tire_force: [f64; N],
+    pub voltage: [f64; N],
+    pub current: [f64; N],
+}
+
+/// [`MetricsAccumulator`] for `N` runs that share the output grid, one per lane, as a structure
+/// of arrays: each lane's numbers are those of a [`MetricsAccumulator`] fed the same rows, bit
+/// for bit (the same operations in the same order).
+#[derive(Clone, Debug)]
+pub(crate) struct MetricsLanes<const N: usize> {
+    whole: [AccumulatorLanes<N>; 4],
+    windows: Vec<[AccumulatorLanes<N>; 2]>,
+    window: u64,
+    window_row: u64,
+    row: u64,
+    power: [f64; N],
+    loss: [f64; N],
+    comfort: Option<crate::analysis::iso2631::ComfortLanes<N>>,
+    /// The settings (window count and length, duration, resistance, the comfort filter).
+    like: MetricsAccumulator,
+}
+
+impl<const N: usize> MetricsLanes<N> {
+    /// Empty accumulators in every lane, with the settings of `like` (which has no rows yet).
+    pub(crate) fn like(like: &MetricsAccumulator) -> Self {
+        MetricsLanes {
+            whole: Default::default(),
+            windows: Vec::with_capacity(like.window_count as usize),
+            window: 0,
+            window_row: 0,
+            row: 0,
+            power: [0.0; N],
+            loss: [0.0; N],
+            comfort: like
+                .comfort
+                .as_ref()
+                .map(crate::analysis::iso2631::ComfortLanes::like),
+            like: like.clone(),
+        }
+    }
+
+    /// [`MetricsAccumulator::add_values`] in every lane.
+    #[inline(always)]
+    pub(crate) fn add(&mut self, r: &RowLanes<N>) {
+        self.whole[0].add(&r.body_disp);
+        self.whole[1].add(&r.body_acc);
+        self.whole[2].add(&r.deflection);
+        self.whole[3].add(&r.tire_force);
+        if self.window_row == self.like.rows_per_window && self.window + 1 < self.like.window_count
+        {
+            self.window += 1;
+            self.window_row = 0;
+        }
+        let w = self.window as usize;
+        if w == self.windows.len() {
+            self.windows.push(Default::default());
+        }
+        let window = &mut self.windows[w];
+        window[0].add(&r.body_disp);
+        window[1].add(&r.body_acc);
+        let resistance = self.like.resistance;
+        for l in 0..N {
+            self.power[l] += r.voltage[l] * r.current[l];
+            self.loss[l] += r.current[l] * r.current[l] * resistance;
+        }
+        if let Some(c) = &mut self.comfort {
+            c.add(&r.body_acc);
+        }
+        self.row += 1;
+        self.window_row += 1;
+    }
+
+    /// Lane `l`'s accumulator: the one a scalar run with the same rows ends with.
+    pub(crate) fn lane(&self, l: usize) -> MetricsAccumulator {
+        MetricsAccumulator {
+            whole: self.whole.map(|a| a.lane(l)),
+            windows: self
+                .windows
+                .iter()
+                .map(|[d, a]| [d.lane(l), a.lane(l)])
+                .collect(),
+            row: self.row,
+            window: self.window,
+            window_row: self.window_row,
+            power: self.power[l],
+            loss: self.loss[l],
+            comfort: self.comfort.as_ref().map(|c| c.lane(l)),
+            ..self.like.clone()
+        }
+    }
+}
+
 /// The paper's "difference value": `|passive| − |controlled|`.
 pub fn difference(passive: f64, controlled: f64) -> f64 {
     passive.abs() - controlled.abs()

@@ -246,6 +246,18 @@ pub enum Kernel {
     Force,
 }
 
+impl Kernel {
+    /// The driver mode of the kernel.
+    #[inline(always)]
+    pub fn mode(self) -> DriveMode {
+        match self {
+            Kernel::Current | Kernel::CurrentLag => DriveMode::Current,
+            Kernel::Voltage => DriveMode::Voltage,
+            Kernel::Force => DriveMode::Force,
+        }
+    }
+}
+
 /// The quarter car folded into the constants the stepper needs. Built by [`QuarterCar::plant`].
 #[derive(Clone, Debug)]
 pub struct Plant {
@@ -382,6 +394,21 @@ impl Plant {
     pub fn evaluate(&self, state: &State, road: f64, command: f64) -> Evaluation {
         let held = self.held(self.mode, command);
         self.evaluate_array(self.mode, &state.to_array(), road, held)
+    }
+
+    /// [`Plant::evaluate`] with the kernel given (`kernel` must be [`Plant::kernel`]), inlined:
+    /// for a loop over lanes that evaluates every lane with the same code.
+    #[inline(always)]
+    pub(crate) fn evaluate_as(
+        &self,
+        kernel: Kernel,
+        state: &State,
+        road: f64,
+        command: f64,
+    ) -> Evaluation {
+        let mode = kernel.mode();
+        let held = self.held(mode, command);
+        self.evaluate_array(mode, &state.to_array(), road, held)
     }
 
     /// Advances `state` by one RK4 step of `h` seconds (MODEL.md §9): the road is linearly

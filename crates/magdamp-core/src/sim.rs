@@ -272,12 +272,23 @@ pub trait Observer {
     fn interrupted(&mut self) -> bool {
         false
     }
+
+    /// Whether the observer takes nothing from the run at all: no rows, no interruption (its
+    /// methods are the defaults but for `wants_rows`, which is `false`). Such runs can be
+    /// stepped together with others ([`crate::lanes::simulate_lanes`]); the default is `false`.
+    fn metrics_only(&self) -> bool {
+        false
+    }
 }
 
 /// Records nothing.
 impl Observer for () {
     fn wants_rows(&self) -> bool {
         false
+    }
+
+    fn metrics_only(&self) -> bool {
+        true
     }
 }
 
@@ -412,6 +423,16 @@ impl Simulation {
     /// The command held since the last control tick.
     pub(crate) fn command(&self) -> f64 {
         self.command
+    }
+
+    /// The metrics so far.
+    pub(crate) fn metrics(&self) -> &MetricsAccumulator {
+        &self.metrics
+    }
+
+    /// The metrics, replaced by those accumulated outside ([`crate::lanes`]).
+    pub(crate) fn set_metrics(&mut self, metrics: MetricsAccumulator) {
+        self.metrics = metrics;
     }
 
     /// Adds the row due now to the metrics (a metrics-only run's recording).

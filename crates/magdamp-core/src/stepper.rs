@@ -127,11 +127,13 @@ impl<R> Stepper<R> {
         &mut self.state
     }
 
-    /// After `n` steps taken outside ([`crate::lanes`]): the state, the road sample now.
-    pub(crate) fn set_after_steps(&mut self, state: State, road_now: f64, n: u64) {
+    /// After steps taken outside ([`crate::lanes`]): the state, the road sample now and the
+    /// steps taken in all.
+    #[inline]
+    pub(crate) fn set_position(&mut self, state: State, road_now: f64, k: u64) {
         self.state = state;
         self.road_now = road_now;
-        self.k += n;
+        self.k = k;
     }
 
     /// The road displacement at the current grid point, m.

@@ -4,6 +4,7 @@
 //! engine params SCENARIO        # the scenario's SI parameters, one `name value` a line
 //! engine time SCENARIO REPEATS  # REPEATS runs of magdamp_core::simulate(.., &mut ()); prints the
 //!                               # fastest in ns and the summary's metrics as JSON
+//! engine lanes SCENARIO RUNS REPEATS  # RUNS variants through the SIMD lanes: ns per run-step
 //! engine isa                    # the SIMD lanes and the instruction set they use here
 //! ```
 //!
@@ -117,6 +118,35 @@ fn run() -> Result<(), String> {
             println!("{json}");
             Ok(())
         }
+        ["lanes", path, runs, repeats] => {
+            // RUNS variants of the case (the PID gain stepped by 1 V/m, as the benchmark's
+            // sweep does) through the SIMD lanes, metrics only: the fastest pass, ns per
+            // run-step.
+            let scenario = load(path)?;
+            let runs: usize = runs.parse().map_err(|_| "RUNS: a whole number")?;
+            let repeats: usize = repeats.parse().map_err(|_| "REPEATS: a whole number")?;
+            let variants: Vec<_> = (0..runs)
+                .map(|i| {
+                    let mut s = scenario.clone();
+                    if let ControllerSpec::Pid(p) = &mut s.controller {
+                        p.kp += i as f64;
+                    }
+                    s
+                })
+                .collect();
+            let steps = (scenario.simulation.duration / scenario.simulation.step).round();
+            let mut best = f64::INFINITY;
+            for _ in 0..repeats.max(1) {
+                let t0 = Instant::now();
+                let out = magdamp_core::lanes::simulate_lanes(black_box(&variants));
+                best = best.min(t0.elapsed().as_secs_f64());
+                if let Some(Err(e)) = out.into_iter().find(|r| r.is_err()) {
+                    return Err(e.to_string());
+                }
+            }
+            println!("{:.2} ns per run-step", best * 1e9 / (runs as f64 * steps));
+            Ok(())
+        }
         ["isa"] => {
             println!(
                 "{} lanes, {}",
@@ -126,7 +156,7 @@ fn run() -> Result<(), String> {
             Ok(())
         }
         _ => {
-            Err("usage: engine params SCENARIO | engine time SCENARIO REPEATS | engine isa".into())
+            Err("usage: engine params SCENARIO | engine time SCENARIO REPEATS | engine lanes SCENARIO RUNS REPEATS | engine isa".into())
         }
     }
 }

@@ -2,9 +2,12 @@
 //!
 //! Every study that averages over seeds runs through [`run`]: tuning, the controller comparison,
 //! comparisons over seeds, the paper's Monte Carlo and design evaluations. A run that fails names
-//! its seed.
+//! its seed. Metrics-only runs of one scenario share the plant and the timing, so their seeds are
+//! stepped together in SIMD lanes ([`magdamp_core::lanes`]; the same numbers as one at a time),
+//! [`LANES`] seeds to a parallel task.
 
 use crate::error::{Result, StudyError};
+use magdamp_core::lanes::{simulate_lanes, LANES};
 use magdamp_core::{simulate, Comparison, Observer, Scenario, Summary};
 use rayon::prelude::*;
 
@@ -20,9 +23,21 @@ pub fn with_seed(base: &Scenario, seed: u64) -> Scenario {
     s
 }
 
+/// The error of the run on `seed`, `what` naming the run if a seed has more than one.
+fn failed(seed: u64, what: Option<&str>, source: magdamp_core::ModelError) -> StudyError {
+    StudyError::Run {
+        context: match what {
+            Some(what) => format!("seed {seed}, {what}"),
+            None => format!("seed {seed}"),
+        },
+        source,
+    }
+}
+
 /// Runs `base` once per seed, in parallel, each with the observer `observer(seed)`; returns the
 /// summaries and observers in the order of `seeds`. `tick` is called after each run (progress).
-/// Use `|_| ()` for metrics only (no time series is stored).
+/// Use `|_| ()` for metrics only (no time series is stored): such runs are stepped together in
+/// SIMD lanes, [`LANES`] seeds at a time.
 pub fn run<O, F>(
     base: &Scenario,
     seeds: &[u64],
@@ -33,19 +48,37 @@ where
     O: Observer + Send,
     F: Fn(u64) -> O + Sync,
 {
-    seeds
-        .par_iter()
-        .map(|&seed| {
-            let mut o = observer(seed);
-            let s = with_seed(base, seed);
-            let r = simulate(&s, &mut o).map_err(|source| StudyError::Run {
-                context: format!("seed {seed}"),
-                source,
-            });
-            tick();
-            Ok((r?, o))
+    let chunks: Vec<Vec<(Summary, O)>> = seeds
+        .par_chunks(LANES)
+        .map(|chunk| {
+            let observers: Vec<O> = chunk.iter().map(|&seed| observer(seed)).collect();
+            if observers.iter().all(Observer::metrics_only) {
+                let scenarios: Vec<Scenario> =
+                    chunk.iter().map(|&seed| with_seed(base, seed)).collect();
+                let runs = simulate_lanes(&scenarios);
+                chunk
+                    .iter()
+                    .zip(runs)
+                    .zip(observers)
+                    .map(|((&seed, r), o)| {
+                        tick();
+                        Ok((r.map_err(|e| failed(seed, None, e))?, o))
+                    })
+                    .collect()
+            } else {
+                chunk
+                    .par_iter()
+                    .zip(observers)
+                    .map(|(&seed, mut o)| {
+                        let r = simulate(&with_seed(base, seed), &mut o);
+                        tick();
+                        Ok((r.map_err(|e| failed(seed, None, e))?, o))
+                    })
+                    .collect()
+            }
         })
-        .collect()
+        .collect::<Result<_>>()?;
+    Ok(chunks.into_iter().flatten().collect())
 }
 
 /// The summaries of `base` over `seeds` (metrics only), in seed order.
@@ -57,27 +90,35 @@ pub fn summaries(base: &Scenario, seeds: &[u64]) -> Result<Vec<Summary>> {
 }
 
 /// `base` against its passive twin on each seed (the same road), in seed order. `tick` is called
-/// after each of the 2 × seeds runs.
+/// after each of the 2 × seeds runs. The passive and the controlled runs of [`LANES`]` / 2` seeds
+/// are stepped together in SIMD lanes, one parallel task.
 pub fn compare(
     base: &Scenario,
     seeds: &[u64],
     tick: &(dyn Fn() + Sync),
 ) -> Result<Vec<Comparison>> {
     let passive = base.passive();
-    seeds
-        .par_iter()
-        .map(|&seed| {
-            let one = |s: &Scenario, what: &str| {
-                let r = simulate(&with_seed(s, seed), &mut ()).map_err(|source| StudyError::Run {
-                    context: format!("seed {seed}, {what}"),
-                    source,
-                });
-                tick();
-                r
-            };
-            let p = one(&passive, "passive")?;
-            let c = one(base, "controlled")?;
-            Ok(Comparison::new(p, c))
+    let chunks: Vec<Vec<Comparison>> = seeds
+        .par_chunks((LANES / 2).max(1))
+        .map(|chunk| {
+            let scenarios: Vec<Scenario> = chunk
+                .iter()
+                .flat_map(|&seed| [with_seed(&passive, seed), with_seed(base, seed)])
+                .collect();
+            let mut runs = simulate_lanes(&scenarios).into_iter();
+            let pairs = std::iter::from_fn(|| Some((runs.next()?, runs.next()?)));
+            chunk
+                .iter()
+                .zip(pairs)
+                .map(|(&seed, (p, c))| {
+                    tick();
+                    tick();
+                    let p = p.map_err(|e| failed(seed, Some("passive"), e))?;
+                    let c = c.map_err(|e| failed(seed, Some("controlled"), e))?;
+                    Ok(Comparison::new(p, c))
+                })
+                .collect()
         })
-        .collect()
+        .collect::<Result<_>>()?;
+    Ok(chunks.into_iter().flatten().collect())
 }

@@ -224,6 +224,67 @@ impl ComfortAccumulator {
     }
 }
 
+/// [`ComfortAccumulator`] for `N` runs at once, one per lane (structure of arrays): the same
+/// filter, each lane's numbers those of its own accumulator fed the same samples, bit for bit.
+#[derive(Clone, Debug)]
+pub(crate) struct ComfortLanes<const N: usize> {
+    /// The filter's coefficients (its memory unused).
+    filter: WkFilter,
+    /// Each stage's memory, lane by lane.
+    z: Vec<[[f64; N]; 2]>,
+    sum_sq: [f64; N],
+    sum_4: [f64; N],
+    count: u64,
+}
+
+impl<const N: usize> ComfortLanes<N> {
+    /// Empty, with the filter of `like` (which has no samples yet).
+    pub(crate) fn like(like: &ComfortAccumulator) -> Self {
+        ComfortLanes {
+            filter: like.filter.clone(),
+            z: vec![[[0.0; N]; 2]; like.filter.stages.len()],
+            sum_sq: [0.0; N],
+            sum_4: [0.0; N],
+            count: 0,
+        }
+    }
+
+    /// [`ComfortAccumulator::add`] in every lane.
+    #[inline(always)]
+    pub(crate) fn add(&mut self, acc: &[f64; N]) {
+        let mut x = *acc;
+        for (s, z) in self.filter.stages.iter().zip(&mut self.z) {
+            // Biquad::filter, lane by lane.
+            for l in 0..N {
+                let y = s.b[0] * x[l] + z[0][l];
+                z[0][l] = s.b[1] * x[l] - s.a[0] * y + z[1][l];
+                z[1][l] = s.b[2] * x[l] - s.a[1] * y;
+                x[l] = y;
+            }
+        }
+        for l in 0..N {
+            let sq = x[l] * x[l];
+            self.sum_sq[l] += sq;
+            self.sum_4[l] += sq * sq;
+        }
+        self.count += 1;
+    }
+
+    /// Lane `l`'s accumulator.
+    pub(crate) fn lane(&self, l: usize) -> ComfortAccumulator {
+        let mut filter = self.filter.clone();
+        for (s, z) in filter.stages.iter_mut().zip(&self.z) {
+            s.z = [z[0][l], z[1][l]];
+        }
+        ComfortAccumulator {
+            filter,
+            sum_sq: self.sum_sq[l],
+            sum_4: self.sum_4[l],
+            count: self.count,
+        }
+    }
+}
+
 /// Wk-weighted RMS of an acceleration record from its one-sided PSD:
 /// `sqrt(Σ |Wk(f)|² S(f) Δf)` over the PSD's bins (rectangle rule, DC excluded).
 pub fn weighted_rms_from_psd(psd: &Psd) -> f64 {
