@@ -13,6 +13,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+mod scan;
+
 /// Arguments of `magdamp design`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct DesignArgs {
@@ -46,10 +48,10 @@ const FILES: [&str; 11] = [
     "design_best_coil.png",
 ];
 
-/// `DIR/journal.jsonl`: a header line with the study text, then one line per candidate.
-struct FileJournal {
+/// `DIR/journal.jsonl`: a header line with the study text, then one line per entry.
+pub(crate) struct FileJournal<E> {
     path: PathBuf,
-    earlier: Vec<JournalEntry>,
+    earlier: Vec<E>,
     file: std::fs::File,
 }
 
@@ -58,8 +60,11 @@ struct Header {
     study: String,
 }
 
-impl FileJournal {
-    fn open(path: &Path, study_text: &str, resume: bool) -> Result<FileJournal> {
+impl<E: Serialize + serde::de::DeserializeOwned> FileJournal<E> {
+    /// Opens the journal at `path` for the study `study_text`: with `resume`, the entries of an
+    /// earlier run of the same study are kept (and a journal of another study is refused);
+    /// without, it starts empty.
+    pub(crate) fn open(path: &Path, study_text: &str, resume: bool) -> Result<FileJournal<E>> {
         let mut earlier = Vec::new();
         let io = |e: std::io::Error| ScenarioError::Io {
             path: path.to_path_buf(),
@@ -82,9 +87,9 @@ impl FileJournal {
                     .into())
                 }
             }
-            // A line cut by a kill is dropped: that candidate is evaluated again.
+            // A line cut by a kill is dropped: that entry is evaluated again.
             earlier = lines
-                .filter_map(|l| serde_json::from_str::<JournalEntry>(l).ok())
+                .filter_map(|l| serde_json::from_str::<E>(l).ok())
                 .collect();
         }
         if let Some(d) = path.parent() {
@@ -107,14 +112,13 @@ impl FileJournal {
             file,
         })
     }
-}
 
-impl Journal for FileJournal {
-    fn earlier(&self) -> &[JournalEntry] {
-        &self.earlier
+    /// How many entries an earlier run left.
+    pub(crate) fn resumed(&self) -> usize {
+        self.earlier.len()
     }
 
-    fn append(&mut self, entries: &[JournalEntry]) -> magdamp_study::Result<()> {
+    fn write(&mut self, entries: &[E]) -> magdamp_study::Result<()> {
         let mut text = String::new();
         for e in entries {
             text +=
@@ -129,6 +133,26 @@ impl Journal for FileJournal {
         };
         self.file.write_all(text.as_bytes()).map_err(io)?;
         self.file.sync_data().map_err(io)
+    }
+}
+
+impl Journal for FileJournal<JournalEntry> {
+    fn earlier(&self) -> &[JournalEntry] {
+        &self.earlier
+    }
+
+    fn append(&mut self, entries: &[JournalEntry]) -> magdamp_study::Result<()> {
+        self.write(entries)
+    }
+}
+
+impl design::scan::FinalsJournal for FileJournal<design::scan::FinalEntry> {
+    fn earlier(&self) -> &[design::scan::FinalEntry] {
+        &self.earlier
+    }
+
+    fn append(&mut self, entries: &[design::scan::FinalEntry]) -> magdamp_study::Result<()> {
+        self.write(entries)
     }
 }
 
@@ -167,7 +191,7 @@ struct Report<'a> {
 }
 
 /// CPU time of this process so far (user + system), s; 0 where it cannot be read.
-fn cpu_seconds() -> f64 {
+pub(crate) fn cpu_seconds() -> f64 {
     #[cfg(unix)]
     {
         let mut usage = std::mem::MaybeUninit::<libc::rusage>::zeroed();
@@ -190,6 +214,9 @@ pub fn run(args: &DesignArgs) -> Result<()> {
         message: e.to_string(),
     })?;
     let dir = args.spec.parent().unwrap_or(Path::new("."));
+    if design::scan::has_scan(&text) {
+        return scan::run(args, &text, dir);
+    }
     let spec = DesignSpec::from_toml_str(&text, dir)
         .with_context(|| format!("design study {}", args.spec.display()))?;
     let evaluations = args.evaluations.unwrap_or(spec.evaluations(args.quick));
@@ -203,12 +230,10 @@ pub fn run(args: &DesignArgs) -> Result<()> {
         stale.extend(list.filter_map(|e| e.ok()).map(|e| e.path()));
     }
     output::clear(&stale)?;
-    let mut journal = FileJournal::open(&args.out.join("journal.jsonl"), &text, args.resume)?;
+    let mut journal: FileJournal<JournalEntry> =
+        FileJournal::open(&args.out.join("journal.jsonl"), &text, args.resume)?;
     if args.resume {
-        eprintln!(
-            "resuming: {} candidates in the journal",
-            journal.earlier.len()
-        );
+        eprintln!("resuming: {} candidates in the journal", journal.resumed());
     }
 
     let bar = Bar(indicatif::ProgressBar::new(evaluations as u64).with_style(

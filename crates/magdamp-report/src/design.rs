@@ -403,3 +403,105 @@ fn magnet_label(spec: &DesignSpec, c: &Candidate, thickness_mm: f64) -> String {
         .unwrap_or_default();
     format!("permanent magnet ({grade}{thickness_mm:.1} mm thick)")
 }
+
+/// A scan's answer as a figure: for each objective, every level's chosen design on the fresh
+/// seeds (mean and 95 % CI, one marker per road) against the level, with the target; and the
+/// mean coil loss it used on each road, with the level's mean-power limit.
+pub fn scan_figure(scan: &design::scan::ScanSpec, results: &[design::scan::LevelResult]) -> Figure {
+    let labels: Vec<String> = scan.levels.iter().map(|l| l.label.clone()).collect();
+    let x_label = format!("level: {}", scan.keys[0].name);
+    let roads = scan.study.roads.len().max(1);
+    let offset = |r: usize| 0.24 * (r as f64 - (roads as f64 - 1.0) / 2.0) / roads as f64 * 2.0;
+    let mut seeds = 0;
+    let mut panels = Vec::new();
+    for m in &scan.study.objectives {
+        let mut series = Vec::new();
+        for (r, road) in scan.study.roads.iter().enumerate() {
+            let (mut points, mut bars) = (Vec::new(), Vec::new());
+            for res in results {
+                let Some(v) = &res.verification else { continue };
+                let Some(s) = v.reduction(r, m.key()) else {
+                    continue;
+                };
+                seeds = v.seeds.len();
+                points.push((res.level as f64 + offset(r), s.mean));
+                bars.push((s.ci95_low, s.ci95_high));
+            }
+            series.push(Series::error_bars(
+                format!("road {}", road.name),
+                PALETTE[r % PALETTE.len()],
+                points,
+                bars,
+            ));
+        }
+        if let Some((_, t)) = scan.study.targets.iter().find(|(k, _)| k == m) {
+            series.push(Series::dashed(
+                format!("target {t} %"),
+                REFERENCE,
+                vec![(-0.5, *t), (labels.len() as f64 - 0.5, *t)],
+            ));
+        }
+        panels.push(
+            Panel::new(
+                format!("{} reduction", m.describe()),
+                Axis::categories(x_label.clone(), labels.clone()),
+                Axis::linear("reduction against the passive twin (%)"),
+                series,
+            )
+            .legend(Legend::Auto),
+        );
+    }
+    let mut series = Vec::new();
+    for (r, road) in scan.study.roads.iter().enumerate() {
+        let (mut points, mut bars) = (Vec::new(), Vec::new());
+        for res in results {
+            let Some(s) = res
+                .verification
+                .as_ref()
+                .and_then(|v| v.roads.get(r))
+                .map(|x| x.mean_coil_power_w)
+            else {
+                continue;
+            };
+            points.push((res.level as f64 + offset(r), s.mean));
+            bars.push((s.ci95_low, s.ci95_high));
+        }
+        series.push(Series::error_bars(
+            format!("road {}", road.name),
+            PALETTE[r % PALETTE.len()],
+            points,
+            bars,
+        ));
+    }
+    let limit: Vec<(f64, f64)> = scan
+        .levels
+        .iter()
+        .enumerate()
+        .filter_map(|(k, l)| {
+            l.spec
+                .constraints
+                .max_mean_coil_power
+                .map(|p| (k as f64, p))
+        })
+        .collect();
+    if !limit.is_empty() {
+        series.push(
+            Series::line("the level's mean coil power limit", PASSIVE, limit).styled(Style::Dashed),
+        );
+    }
+    panels.push(
+        Panel::new(
+            "mean coil loss used",
+            Axis::categories(x_label, labels),
+            Axis::linear("mean coil loss (W)"),
+            series,
+        )
+        .legend(Legend::Auto),
+    );
+    Figure::panels(
+        "scan_reduction",
+        format!("The chosen design of each level on {seeds} fresh road seeds (mean and 95 % CI)"),
+        panels.len().min(3),
+        panels,
+    )
+}

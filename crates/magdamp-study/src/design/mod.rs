@@ -10,6 +10,7 @@
 //! and ends exactly as an uninterrupted one.
 
 pub mod report;
+pub mod scan;
 pub mod search;
 pub mod spec;
 pub mod table;
@@ -236,12 +237,20 @@ pub fn candidate(
     x: Vec<f64>,
     outcome: Outcome,
 ) -> Candidate {
-    let values: Vec<Value> = spec
-        .variables
-        .iter()
-        .zip(&x)
-        .map(|(v, u)| v.decode(*u))
-        .collect();
+    let values = decode(spec, &x);
+    candidate_with_values(spec, index, generation, x, values, outcome)
+}
+
+/// [`candidate`] with its variable values given (a design carried from another study whose
+/// bounds differ: its values, not its unit-cube coordinates, are what it is).
+pub fn candidate_with_values(
+    spec: &DesignSpec,
+    index: usize,
+    generation: usize,
+    x: Vec<f64>,
+    values: Vec<Value>,
+    outcome: Outcome,
+) -> Candidate {
     let m = spec.objectives.len();
     let mut per_road = Vec::new();
     let mut reasons = Vec::new();
@@ -426,11 +435,26 @@ pub fn run_steps(s: &Scenario) -> u64 {
 /// Evaluates the candidate with variable values `values`: every road and seed, beside the
 /// passive twin (cached per hardware). Never fails: a candidate the model rejects is an outcome.
 pub fn evaluate(spec: &DesignSpec, values: &[Value], cache: &PassiveCache) -> Outcome {
-    let reject = |why: String| Outcome {
-        rejected: Some(why),
-        per_run: Vec::new(),
-        values: vec![f64::NAN; Limit::ALL.len()],
-        steps: 0,
+    evaluate_detailed(spec, values, cache).0
+}
+
+/// [`evaluate`], with the mean coil loss of each controlled run (W, in the order of
+/// [`Outcome::per_run`]'s runs; empty for a rejected candidate).
+pub fn evaluate_detailed(
+    spec: &DesignSpec,
+    values: &[Value],
+    cache: &PassiveCache,
+) -> (Outcome, Vec<f64>) {
+    let reject = |why: String| {
+        (
+            Outcome {
+                rejected: Some(why),
+                per_run: Vec::new(),
+                values: vec![f64::NAN; Limit::ALL.len()],
+                steps: 0,
+            },
+            Vec::new(),
+        )
     };
     // The iron core runs inside the bobbin tube: checked first when both are variables (a core
     // that does not fit is unbuildable, whatever else the model would say of it) …
@@ -462,6 +486,7 @@ pub fn evaluate(spec: &DesignSpec, values: &[Value], cache: &PassiveCache) -> Ou
     }
     let mut steps = 0;
     let mut per_run = Vec::new();
+    let mut powers = Vec::new();
     let (mut mean_p, mut peak_p, mut volt, mut cur, mut defl, mut tyre) =
         (0f64, 0f64, 0f64, 0f64, 0f64, 0f64);
     for (road, sc) in spec.roads.iter().zip(&scenarios) {
@@ -495,6 +520,7 @@ pub fn evaluate(spec: &DesignSpec, values: &[Value], cache: &PassiveCache) -> Ou
                 }
             }
             mean_p = mean_p.max(summary.power_w.mean_coil_loss);
+            powers.push(summary.power_w.mean_coil_loss);
             peak_p = peak_p.max(peaks.coil_power_w);
             volt = volt.max(peaks.voltage_v);
             cur = cur.max(peaks.current_a);
@@ -507,7 +533,7 @@ pub fn evaluate(spec: &DesignSpec, values: &[Value], cache: &PassiveCache) -> Ou
         .thermal_resistance
         .or_else(|| winding.map(|w| w.thermal_resistance));
     let temperature = rth.map_or(f64::NAN, |rth| rth * mean_p);
-    Outcome {
+    let outcome = Outcome {
         rejected: None,
         per_run,
         values: vec![
@@ -521,7 +547,8 @@ pub fn evaluate(spec: &DesignSpec, values: &[Value], cache: &PassiveCache) -> Ou
             tyre,
         ],
         steps,
-    }
+    };
+    (outcome, powers)
 }
 
 /// One line of the journal: a candidate's coordinates and outcome, bit for bit.
@@ -919,14 +946,23 @@ pub fn verify(spec: &DesignSpec, values: &[Value], seeds: &[u64]) -> Result<Vec<
 /// The scenario TOML of a candidate on road `road` (its first seed), as `magdamp run/compare`
 /// reads it: the base scenario with the variables set, a header saying what it is.
 pub fn design_toml(spec: &DesignSpec, c: &Candidate, road: usize, header: &str) -> Result<String> {
-    let mut table = spec.scenario_table(road, &c.values);
-    table.insert(
-        "name".into(),
-        Value::String(format!(
-            "{} design {} ({})",
-            spec.name, c.index, spec.roads[road].name
-        )),
+    let name = format!(
+        "{} design {} ({})",
+        spec.name, c.index, spec.roads[road].name
     );
+    design_toml_named(spec, c, road, header, &name)
+}
+
+/// [`design_toml`] with the scenario named `name`.
+pub fn design_toml_named(
+    spec: &DesignSpec,
+    c: &Candidate,
+    road: usize,
+    header: &str,
+    name: &str,
+) -> Result<String> {
+    let mut table = spec.scenario_table(road, &c.values);
+    table.insert("name".into(), Value::String(name.into()));
     // A base file's relative paths are made absolute so that the design runs from its folder.
     if let Some(Value::Table(r)) = table.get_mut("road") {
         if let Some(Value::String(p)) = r.get("path") {

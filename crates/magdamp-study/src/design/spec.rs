@@ -229,12 +229,19 @@ pub fn set_key(table: &mut Table, key: &str, value: Value) {
 impl DesignSpec {
     /// Reads a study from TOML `text`; `dir` is the folder of the file (for `study.base`).
     pub fn from_toml_str(text: &str, dir: &Path) -> Result<DesignSpec> {
-        let top: Table = text.parse().map_err(|e: toml::de::Error| {
-            StudyError::from(ScenarioError::Toml {
-                origin: "design study".into(),
-                message: e.to_string(),
-            })
-        })?;
+        DesignSpec::from_table(parse_study(text)?, dir)
+    }
+
+    /// Reads a study from its TOML table (a study file without a `[scan]`; see
+    /// [`super::scan::ScanSpec`] for one with).
+    pub fn from_table(top: Table, dir: &Path) -> Result<DesignSpec> {
+        if top.contains_key("scan") {
+            return Err(bad(
+                "scan",
+                "a study with a [scan] is a scan of several studies: read it as a scan \
+                 (`magdamp design` runs it)",
+            ));
+        }
         let root = Section::new("", &top);
         let study = root.section("study")?;
         let name = study.string("name")?.unwrap_or("design").to_string();
@@ -688,6 +695,16 @@ impl DesignSpec {
             self.search.evaluations
         }
     }
+}
+
+/// A study file's TOML table.
+pub fn parse_study(text: &str) -> Result<Table> {
+    text.parse().map_err(|e: toml::de::Error| {
+        StudyError::from(ScenarioError::Toml {
+            origin: "design study".into(),
+            message: e.to_string(),
+        })
+    })
 }
 
 /// The keys of a controller kind's table besides `kind` and `period`, as the scenario format

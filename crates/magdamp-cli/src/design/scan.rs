@@ -1,0 +1,598 @@
+//! `magdamp design SPEC --out DIR` of a study file with a `[scan]`: every level's search,
+//! selection and verification (the study library's `design::scan`), with `DIR/level_NN/` for
+//! each level and `DIR/scan.csv`, `scan.json` and the figure for the whole scan.
+
+use super::{cpu_seconds, DesignArgs, FileJournal};
+use anyhow::{Context, Result};
+use magdamp_scenario::output;
+use magdamp_study::design::scan::{
+    self, Binding, FinalEntry, Finalist, Judged, LevelResult, ScanSpec,
+};
+use magdamp_study::design::{self, spec::value_text, table, Candidate, JournalEntry, Limit};
+use magdamp_study::StudyError;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// Files of a level folder that a run writes (the journals stay for `--resume`).
+const LEVEL_FILES: [&str; 5] = [
+    "candidates.csv",
+    "pareto.csv",
+    "finalists.csv",
+    "level.json",
+    "chosen.toml",
+];
+/// Files of the scan folder.
+const SCAN_FILES: [&str; 6] = [
+    "scan.csv",
+    "scan.json",
+    "scan_reduction.svg",
+    "scan_reduction.png",
+    "scan_coil.svg",
+    "scan_coil.png",
+];
+
+fn level_dir(out: &Path, level: usize) -> PathBuf {
+    out.join(format!("level_{:02}", level + 1))
+}
+
+/// Every output a run writes, for clearing (earlier results go first; on failure nothing
+/// that looks like a whole result stays).
+fn outputs(out: &Path, scan: &ScanSpec) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = SCAN_FILES.iter().map(|f| out.join(f)).collect();
+    for k in 0..scan.levels.len() {
+        let d = level_dir(out, k);
+        v.extend(LEVEL_FILES.iter().map(|f| d.join(f)));
+        for road in scan.study.roads.iter().skip(1) {
+            v.push(d.join(format!("chosen_{}.toml", road.name)));
+        }
+    }
+    v
+}
+
+/// A progress bar per stage, its prefix naming the level.
+struct Bars {
+    prefix: Mutex<String>,
+    bar: Mutex<Option<indicatif::ProgressBar>>,
+}
+
+impl Bars {
+    fn new() -> Bars {
+        Bars {
+            prefix: Mutex::new(String::new()),
+            bar: Mutex::new(None),
+        }
+    }
+    fn set_prefix(&self, p: String) {
+        *self.prefix.lock().unwrap_or_else(|e| e.into_inner()) = p;
+    }
+}
+
+impl magdamp_study::Progress for Bars {
+    fn start(&self, stage: &str, total: u64) {
+        let prefix = self
+            .prefix
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone();
+        let what = match stage {
+            "candidates" => "candidates",
+            "selection" => "finalists on the selection seeds",
+            "verification" => "chosen design on the fresh seeds",
+            other => other,
+        };
+        let bar = indicatif::ProgressBar::new(total).with_style(
+            indicatif::ProgressStyle::with_template(&format!(
+                "{prefix} {{bar:24}} {{pos}}/{{len}} {what}, {{elapsed}} (ETA {{eta}})"
+            ))
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        *self.bar.lock().unwrap_or_else(|e| e.into_inner()) = Some(bar);
+    }
+    fn inc(&self, n: u64) {
+        if let Some(b) = self.bar.lock().unwrap_or_else(|e| e.into_inner()).as_ref() {
+            b.inc(n);
+        }
+    }
+    fn finish(&self) {
+        if let Some(b) = self.bar.lock().unwrap_or_else(|e| e.into_inner()).take() {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// What `level.json` and `scan.json` say of a level.
+#[derive(Serialize)]
+struct LevelReport<'a> {
+    level: usize,
+    settings: &'a [(String, String)],
+    evaluations: usize,
+    resumed: usize,
+    feasible: usize,
+    selection_seeds: &'a [u64],
+    finalists: &'a [Finalist],
+    /// Index into `finalists`.
+    chosen: Option<usize>,
+    chosen_file: Option<String>,
+    verification: Option<&'a Judged>,
+    binding: Option<Binding>,
+    reaches: bool,
+}
+
+fn level_report<'a>(scan: &'a ScanSpec, r: &'a LevelResult) -> LevelReport<'a> {
+    let l = &scan.levels[r.level];
+    LevelReport {
+        level: l.number,
+        settings: &l.settings,
+        evaluations: r.search.candidates.len(),
+        resumed: r.search.resumed,
+        feasible: r.search.candidates.iter().filter(|c| c.feasible()).count(),
+        selection_seeds: &scan.selection_seeds,
+        finalists: &r.finalists,
+        chosen: r.chosen,
+        chosen_file: r
+            .chosen
+            .map(|_| format!("level_{:02}/chosen.toml", l.number)),
+        verification: r.verification.as_ref(),
+        binding: binding(scan, r),
+        reaches: r.reaches(),
+    }
+}
+
+fn binding(scan: &ScanSpec, r: &LevelResult) -> Option<Binding> {
+    let f = r.chosen()?;
+    let v = r.verification.as_ref()?;
+    Some(scan::binding(&scan.levels[r.level].spec, &f.values, v))
+}
+
+#[derive(Serialize)]
+struct Speed {
+    elapsed_s: f64,
+    cpu_s: f64,
+    threads: usize,
+    run_steps: u64,
+}
+
+#[derive(Serialize)]
+struct ScanReport<'a> {
+    scan: &'a ScanSpec,
+    levels: Vec<LevelReport<'a>>,
+    answer: scan::Answer,
+    speed: Speed,
+}
+
+/// A number cell: Rust's round-trip form, empty when not finite.
+fn num(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:?}")
+    } else {
+        String::new()
+    }
+}
+
+/// The chosen design of a level as a candidate row of its study (its number in the level that
+/// found it).
+fn chosen_candidate(scan: &ScanSpec, r: &LevelResult) -> Option<Candidate> {
+    let f = r.chosen()?;
+    let spec = &scan.levels[r.level].spec;
+    let v = r.verification.as_ref()?;
+    Some(design::candidate_with_values(
+        spec,
+        f.candidate,
+        0,
+        Vec::new(),
+        f.values.clone(),
+        v.outcome.clone(),
+    ))
+}
+
+fn finalists_csv(scan: &ScanSpec, r: &LevelResult) -> String {
+    let spec = &scan.levels[r.level].spec;
+    let mut h: Vec<String> = [
+        "from_level",
+        "candidate",
+        "chosen",
+        "search_target_score",
+        "selection_target_score",
+        "holds_limits",
+        "broken",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for road in &spec.roads {
+        for m in &spec.objectives {
+            for s in ["mean", "ci_low", "ci_high"] {
+                h.push(format!("{}_selection_{s}_pct_{}", m.key(), road.name));
+            }
+        }
+        h.push(format!("mean_coil_power_w_selection_{}", road.name));
+    }
+    h.extend(spec.variables.iter().map(|v| v.key.clone()));
+    let mut s = h.join(",") + "\n";
+    for (i, f) in r.finalists.iter().enumerate() {
+        let mut c = vec![
+            f.from_level.to_string(),
+            f.candidate.to_string(),
+            (r.chosen == Some(i)).to_string(),
+            num(f.search_score),
+            num(f.selection.score),
+            f.selection.holds_limits.to_string(),
+            f.selection.broken.join("; "),
+        ];
+        for (k, _) in spec.roads.iter().enumerate() {
+            for m in &spec.objectives {
+                match f.selection.reduction(k, m.key()) {
+                    Some(x) => c.extend([num(x.mean), num(x.ci95_low), num(x.ci95_high)]),
+                    None => c.extend([String::new(), String::new(), String::new()]),
+                }
+            }
+            c.push(
+                f.selection
+                    .roads
+                    .get(k)
+                    .map_or(String::new(), |x| num(x.mean_coil_power_w.mean)),
+            );
+        }
+        c.extend(f.values.iter().enumerate().map(|(j, v)| {
+            if spec.applies(&f.values, j) {
+                value_text(v)
+            } else {
+                String::new()
+            }
+        }));
+        s += &c
+            .iter()
+            .map(|x| table::csv_cell(x))
+            .collect::<Vec<_>>()
+            .join(",");
+        s.push('\n');
+    }
+    s
+}
+
+fn scan_csv(scan: &ScanSpec, results: &[LevelResult]) -> String {
+    let study = &scan.study;
+    let mut h: Vec<String> = vec!["level".into(), "label".into()];
+    h.extend(scan.keys.iter().map(|k| k.name.clone()));
+    h.extend(
+        [
+            "evaluations",
+            "feasible_candidates",
+            "chosen_from_level",
+            "chosen_candidate",
+        ]
+        .iter()
+        .map(|s| s.to_string()),
+    );
+    h.extend(study.variables.iter().map(|v| v.key.clone()));
+    if study.winding {
+        h.extend(table::WINDING_COLUMNS.iter().map(|c| c.to_string()));
+    }
+    for road in &study.roads {
+        for m in &study.objectives {
+            for s in [
+                "search_mean",
+                "selection_ci_low",
+                "fresh_mean",
+                "fresh_ci_low",
+                "fresh_ci_high",
+            ] {
+                h.push(format!("{}_{s}_pct_{}", m.key(), road.name));
+            }
+        }
+        for s in ["mean", "ci_low", "ci_high"] {
+            h.push(format!("mean_coil_power_w_fresh_{s}_{}", road.name));
+        }
+    }
+    h.extend(
+        Limit::ALL
+            .iter()
+            .map(|l| format!("fresh_max_{}", l.column())),
+    );
+    h.extend(
+        [
+            "fresh_seeds",
+            "holds_limits",
+            "clears_targets",
+            "reaches",
+            "binds",
+        ]
+        .iter()
+        .map(|s| s.to_string()),
+    );
+    let mut s = h.join(",") + "\n";
+    for r in results {
+        let l = &scan.levels[r.level];
+        let spec = &l.spec;
+        let mut c = vec![l.number.to_string(), l.label.clone()];
+        c.extend(l.settings.iter().map(|(_, v)| v.clone()));
+        c.push(r.search.candidates.len().to_string());
+        c.push(
+            r.search
+                .candidates
+                .iter()
+                .filter(|c| c.feasible())
+                .count()
+                .to_string(),
+        );
+        let empty = |n: usize| std::iter::repeat_n(String::new(), n);
+        match (r.chosen(), &r.verification) {
+            (Some(f), Some(v)) => {
+                c.push(f.from_level.to_string());
+                c.push(f.candidate.to_string());
+                c.extend(f.values.iter().enumerate().map(|(j, x)| {
+                    if spec.applies(&f.values, j) {
+                        value_text(x)
+                    } else {
+                        String::new()
+                    }
+                }));
+                if study.winding {
+                    match design::winding_of(spec, &f.values) {
+                        Some(w) => c.extend(
+                            [
+                                w.coil.turns,
+                                w.resistance,
+                                w.coil.inductance,
+                                w.coil.copper_mass,
+                                w.thermal_resistance,
+                            ]
+                            .map(num),
+                        ),
+                        None => c.extend(empty(table::WINDING_COLUMNS.len())),
+                    }
+                }
+                for (k, _) in study.roads.iter().enumerate() {
+                    for (j, m) in study.objectives.iter().enumerate() {
+                        c.push(num(f
+                            .search_per_road
+                            .get(k)
+                            .and_then(|x| x.get(j))
+                            .copied()
+                            .unwrap_or(f64::NAN)));
+                        c.push(
+                            f.selection
+                                .reduction(k, m.key())
+                                .map_or(String::new(), |x| num(x.ci95_low)),
+                        );
+                        match v.reduction(k, m.key()) {
+                            Some(x) => c.extend([num(x.mean), num(x.ci95_low), num(x.ci95_high)]),
+                            None => c.extend(empty(3)),
+                        }
+                    }
+                    match v.roads.get(k) {
+                        Some(x) => {
+                            let p = x.mean_coil_power_w;
+                            c.extend([num(p.mean), num(p.ci95_low), num(p.ci95_high)]);
+                        }
+                        None => c.extend(empty(3)),
+                    }
+                }
+                c.extend(v.limits.iter().map(|(_, x)| num(*x)));
+                c.push(v.seeds.len().to_string());
+                c.push(v.holds_limits.to_string());
+                c.push(v.clears_targets.to_string());
+                c.push(v.reaches().to_string());
+                c.push(scan::binding(spec, &f.values, v).text());
+            }
+            _ => {
+                let n = h.len() - c.len() - 5;
+                c.extend(empty(n));
+                c.extend(["0".into(), "false".into(), "false".into(), "false".into()]);
+                c.push("no finalist held the limits on the selection seeds".into());
+            }
+        }
+        s += &c
+            .iter()
+            .map(|x| table::csv_cell(x))
+            .collect::<Vec<_>>()
+            .join(",");
+        s.push('\n');
+    }
+    s
+}
+
+fn write_level(scan: &ScanSpec, out: &Path, r: &LevelResult) -> Result<()> {
+    let spec = &scan.levels[r.level].spec;
+    let d = level_dir(out, r.level);
+    let all: Vec<&Candidate> = r.search.candidates.iter().collect();
+    output::write_text(&d.join("candidates.csv"), &table::csv(spec, &all))?;
+    let front: Vec<&Candidate> = r
+        .search
+        .pareto
+        .iter()
+        .map(|&i| &r.search.candidates[i])
+        .collect();
+    output::write_text(&d.join("pareto.csv"), &table::csv(spec, &front))?;
+    output::write_text(&d.join("finalists.csv"), &finalists_csv(scan, r))?;
+    if let (Some(f), Some(c)) = (r.chosen(), chosen_candidate(scan, r)) {
+        for (k, road) in spec.roads.iter().enumerate() {
+            let head = format!(
+                "# The design chosen at level {} ({}) of the scan \"{}\": candidate {} of level {},\n\
+                 # on road \"{}\" (seed {}), written by `magdamp design`. Its fresh-seed reductions are in level.json.\n",
+                r.level + 1,
+                scan.levels[r.level].describe(),
+                spec.name,
+                f.candidate,
+                f.from_level,
+                road.name,
+                road.seeds[0]
+            );
+            let name = if k == 0 {
+                "chosen.toml".to_string()
+            } else {
+                format!("chosen_{}.toml", road.name)
+            };
+            let title = format!(
+                "{} level {} ({}) design {} of level {} ({})",
+                spec.name,
+                r.level + 1,
+                scan.levels[r.level].describe(),
+                f.candidate,
+                f.from_level,
+                road.name
+            );
+            output::write_text(
+                &d.join(name),
+                &design::design_toml_named(spec, &c, k, &head, &title)?,
+            )?;
+        }
+    }
+    output::write_json(&d.join("level.json"), &level_report(scan, r))?;
+    Ok(())
+}
+
+fn print_level(scan: &ScanSpec, r: &LevelResult) {
+    let l = &scan.levels[r.level];
+    let feasible = r.search.candidates.iter().filter(|c| c.feasible()).count();
+    println!(
+        "level {} of {} ({}): {} candidates ({} from the journal), {} feasible",
+        l.number,
+        scan.levels.len(),
+        l.describe(),
+        r.search.candidates.len(),
+        r.search.resumed,
+        feasible
+    );
+    match (r.chosen(), &r.verification) {
+        (Some(f), Some(v)) => {
+            println!(
+                "  chosen: candidate {} of level {} (selection score {:.3} on {} seeds)",
+                f.candidate,
+                f.from_level,
+                f.selection.score,
+                scan.selection_seeds.len()
+            );
+            for (k, road) in v.roads.iter().enumerate() {
+                let parts: Vec<String> = road
+                    .reductions
+                    .iter()
+                    .map(|(m, s)| {
+                        format!(
+                            "{m} {:.2} % ({:.2} … {:.2})",
+                            s.mean, s.ci95_low, s.ci95_high
+                        )
+                    })
+                    .collect();
+                println!(
+                    "  road {}: {}, mean coil loss {:.2} W",
+                    scan.study.roads[k].name,
+                    parts.join(", "),
+                    road.mean_coil_power_w.mean
+                );
+            }
+            println!(
+                "  over {} fresh seeds: {}; binds: {}",
+                v.seeds.len(),
+                if v.reaches() {
+                    "reaches the targets"
+                } else if v.clears_targets {
+                    "clears the targets but breaks a limit"
+                } else {
+                    "does not reach the targets"
+                },
+                scan::binding(&l.spec, &f.values, v).text()
+            );
+        }
+        _ => println!("  no finalist held the limits on the selection seeds"),
+    }
+}
+
+/// Runs the scan of the study file `text` (in folder `dir`).
+pub(super) fn run(args: &DesignArgs, text: &str, dir: &Path) -> Result<()> {
+    let scan = ScanSpec::from_toml_str(text, dir)
+        .with_context(|| format!("design study {}", args.spec.display()))?;
+    if args.evaluations == Some(0) {
+        return Err(StudyError::bad("--evaluations", "must be at least 1").into());
+    }
+    output::clear(&outputs(&args.out, &scan))?;
+    let verify_seeds = design::report::verify_seeds(&scan.study, args.quick);
+    let bars = Bars::new();
+    let clock = Instant::now();
+    let cpu_before = cpu_seconds();
+    let mut results: Vec<LevelResult> = Vec::new();
+    let mut steps = 0;
+    let n = scan.levels.len();
+    let outcome = (|| -> Result<()> {
+        for k in 0..n {
+            let level = &scan.levels[k];
+            let d = level_dir(&args.out, k);
+            let header = format!("{text}\n# scan level {}", k + 1);
+            let mut journal: FileJournal<JournalEntry> =
+                FileJournal::open(&d.join("journal.jsonl"), &header, args.resume)?;
+            let mut finals: FileJournal<FinalEntry> =
+                FileJournal::open(&d.join("finals.jsonl"), &header, args.resume)?;
+            if args.resume && (journal.resumed() > 0 || finals.resumed() > 0) {
+                eprintln!(
+                    "resuming level {}: {} candidates and {} final runs in its journals",
+                    k + 1,
+                    journal.resumed(),
+                    finals.resumed()
+                );
+            }
+            bars.set_prefix(format!("level {}/{n} ({})", k + 1, level.label));
+            let evaluations = args
+                .evaluations
+                .unwrap_or(level.spec.evaluations(args.quick));
+            let r = scan::run_level(
+                &scan,
+                k,
+                evaluations,
+                &results,
+                &verify_seeds,
+                &mut journal,
+                &mut finals,
+                &bars,
+            )?;
+            steps += r.search.steps;
+            write_level(&scan, &args.out, &r)?;
+            print_level(&scan, &r);
+            results.push(r);
+        }
+        let elapsed = clock.elapsed().as_secs_f64();
+        let cpu = cpu_seconds() - cpu_before;
+        let answer = scan::answer(&scan, &results);
+        output::write_text(&args.out.join("scan.csv"), &scan_csv(&scan, &results))?;
+        let report = ScanReport {
+            scan: &scan,
+            levels: results.iter().map(|r| level_report(&scan, r)).collect(),
+            answer: answer.clone(),
+            speed: Speed {
+                elapsed_s: elapsed,
+                cpu_s: cpu,
+                threads: rayon::current_num_threads(),
+                run_steps: steps,
+            },
+        };
+        output::write_json(&args.out.join("scan.json"), &report)?;
+        magdamp_report::design::scan_figure(&scan, &results)
+            .save(&args.out)
+            .context("figure scan_reduction")?;
+        // The coil of the answering level's design (or of the last level's).
+        let shown = results
+            .iter()
+            .find(|r| r.reaches())
+            .or(results.last())
+            .and_then(|r| Some((r, chosen_candidate(&scan, r)?)));
+        if let Some((r, c)) = shown {
+            if let Some(mut f) = magdamp_report::design::coil_figure(&scan.levels[r.level].spec, &c)
+            {
+                f.id = "scan_coil".into();
+                f.save(&args.out).context("figure scan_coil")?;
+            }
+        }
+        println!("answer: {}", answer.text);
+        println!(
+            "  {n} levels in {elapsed:.1} s wall, {cpu:.1} s CPU ({} threads)",
+            rayon::current_num_threads()
+        );
+        println!("written: {}", args.out.display());
+        Ok(())
+    })();
+    // A failure must not leave files that look like a whole result (the journals stay).
+    outcome.inspect_err(|_| {
+        let _ = output::clear(&outputs(&args.out, &scan));
+    })
+}
