@@ -69,7 +69,7 @@ selection_seeds = 3
 label = "constraints.max_mean_coil_power"
 
 [scan.constraints]
-max_mean_coil_power = ["4 W", "8 W"]
+max_mean_coil_power = ["6 W", "8 W"]
 max_deflection = ["30 mm", "40 mm"]
 "#;
 
@@ -121,16 +121,16 @@ fn scan_rows_are_the_levels_candidates_and_rerun_with_compare() {
     assert_eq!(rows.len(), 2);
     let report = json(&out.join("scan.json"));
     let mut first_reaching = None;
-    let mut chosen_before: Option<(String, String)> = None;
+    let mut chosen_before: Option<Vec<String>> = None;
     let mut chosen_levels = 0;
     for (k, row) in rows.iter().enumerate() {
         assert_eq!(row["level"], (k + 1).to_string());
         assert_eq!(
             row["constraints.max_mean_coil_power"],
-            ["4 W", "8 W"][k],
+            ["6 W", "8 W"][k],
             "{row:?}"
         );
-        assert_eq!(row["label"], ["4 W", "8 W"][k], "scan.label");
+        assert_eq!(row["label"], ["6 W", "8 W"][k], "scan.label");
         assert_eq!(f(row, "evaluations"), 16.0);
         let level = out.join(format!("level_{:02}", k + 1));
         let cands = csv(&level.join("candidates.csv"));
@@ -172,20 +172,24 @@ fn scan_rows_are_the_levels_candidates_and_rerun_with_compare() {
         // It is one of the level's finalists, marked chosen; the design chosen at the level
         // before is a finalist too.
         let finalists = csv(&level.join("finalists.csv"));
+        const VARS: [&str; 5] = [
+            "magnet.static_gap",
+            "controller.kind",
+            "controller.kp",
+            "controller.sky_damping",
+            "coil.resistance",
+        ];
+        let vars = |r: &HashMap<String, String>| -> Vec<String> {
+            VARS.iter().map(|v| r[*v].clone()).collect()
+        };
         if let Some(before) = &chosen_before {
             assert!(
-                finalists
-                    .iter()
-                    .any(|x| x["from_level"] == before.0 && x["candidate"] == before.1),
-                "the design chosen at level {} is not a finalist of level {}",
-                before.0,
+                finalists.iter().any(|x| vars(x) == *before),
+                "the design chosen at level {k} is not a finalist of level {}",
                 k + 1
             );
         }
-        chosen_before = Some((
-            row["chosen_from_level"].clone(),
-            row["chosen_candidate"].clone(),
-        ));
+        chosen_before = Some(vars(row));
         let chosen: Vec<_> = finalists.iter().filter(|x| x["chosen"] == "true").collect();
         assert_eq!(chosen.len(), 1);
         assert_eq!(chosen[0]["candidate"], row["chosen_candidate"]);
@@ -231,7 +235,7 @@ fn scan_rows_are_the_levels_candidates_and_rerun_with_compare() {
         assert_eq!(row["clears_targets"], clears.to_string());
         let held = row["holds_limits"] == "true";
         if held {
-            let cap = [4.0, 8.0][k];
+            let cap = [6.0, 8.0][k];
             assert!(f(row, "fresh_max_mean_coil_power_w") <= cap);
             assert!(f(row, "fresh_max_peak_deflection_m") <= [0.030, 0.040][k]);
         }
@@ -368,17 +372,17 @@ fn bad_scans_name_the_key_and_write_nothing() {
             "scan.constraints.max_deflection",
         ),
         (
-            "max_mean_coil_power = [\"1 W\", \"8 W\"]",
-            "max_mean_coil_power = [\"1 W\", \"8 V\"]",
+            "max_mean_coil_power = [\"6 W\", \"8 W\"]",
+            "max_mean_coil_power = [\"6 W\", \"8 V\"]",
             "constraints.max_mean_coil_power",
         ),
         (
-            "max_mean_coil_power = [\"1 W\", \"8 W\"]",
+            "max_mean_coil_power = [\"6 W\", \"8 W\"]",
             "max_mean_coil_power = \"8 W\"",
             "scan.constraints.max_mean_coil_power",
         ),
         (
-            "max_mean_coil_power = [\"1 W\", \"8 W\"]",
+            "max_mean_coil_power = [\"6 W\", \"8 W\"]",
             "max_mean_coil_powr = [\"1 W\", \"8 W\"]",
             "constraints.max_mean_coil_powr",
         ),
