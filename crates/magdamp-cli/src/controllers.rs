@@ -5,7 +5,7 @@
 use crate::tune::{Objective, Spinner};
 use anyhow::{Context, Result};
 use magdamp_report::plot::{Axis, Figure, Legend, Panel, Series, PALETTE, PASSIVE};
-use magdamp_scenario::{output, ScenarioError};
+use magdamp_scenario::output;
 use magdamp_study::controllers::{compare_controllers, Entry, Reductions};
 use std::path::{Path, PathBuf};
 
@@ -70,13 +70,8 @@ pub fn run(args: &ControllersArgs) -> Result<()> {
     let files = outputs(&args.out);
     output::clear(&files)?;
     let scenario = args.overrides.load(&args.scenario)?;
-    if args.seeds == 0 {
-        anyhow::bail!(ScenarioError::BadValue {
-            key: "--seeds".into(),
-            reason: "must be at least 1".into()
-        });
-    }
-    let seeds = magdamp_study::ensemble::consecutive(scenario.simulation.seed, args.seeds);
+    let seeds =
+        magdamp_study::compare::seeds_from(scenario.simulation.seed, args.seeds, "--seeds")?;
     eprintln!(
         "tuning the hybrid law ({} seeds, at most {} iterations)…",
         seeds.len(),

@@ -25,7 +25,7 @@ mod validate;
 mod view;
 
 /// Most road seeds a study over seeds takes (`--seeds`): each is a whole run.
-pub(crate) const MAX_SEEDS: u64 = 10_000;
+pub(crate) const MAX_SEEDS: u64 = magdamp_study::compare::MAX_SEEDS;
 
 /// Design, simulate and compare magnetoelectric hybrid hydraulic dampers.
 #[derive(Parser)]

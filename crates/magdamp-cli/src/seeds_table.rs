@@ -9,14 +9,10 @@ use anyhow::Result;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use magdamp_core::analysis::MeanCi;
 use magdamp_core::Scenario;
-use magdamp_scenario::{output, BadInput};
-use magdamp_study::{compare, ensemble};
+use magdamp_scenario::output;
+use magdamp_study::compare;
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// The most seeds one `compare --seeds` runs (each seed is two runs): the bound of every
-/// command's `--seeds`.
-use crate::MAX_SEEDS;
 
 /// `mean ± half-width` of the 95 % interval, scaled.
 fn pm(m: &MeanCi, scale: f64, digits: usize) -> String {
@@ -74,21 +70,9 @@ fn table(
 pub fn compare_over_seeds(scenario: &str, overrides: &Overrides, n: u64, out: &Path) -> Result<()> {
     let json = out.join("seeds.json");
     output::clear(std::slice::from_ref(&json))?;
-    if !(1..=MAX_SEEDS).contains(&n) {
-        return Err(
-            BadInput::new(format!("--seeds {n}"), format!("must be 1 to {MAX_SEEDS}")).into(),
-        );
-    }
     let scenario: Scenario = overrides.load(scenario)?;
     let first = scenario.simulation.seed;
-    if first.checked_add(n).is_none() {
-        return Err(BadInput::new(
-            format!("--seeds {n}"),
-            format!("seeds from {first} on overflow 64 bits"),
-        )
-        .into());
-    }
-    let seeds = ensemble::consecutive(first, n);
+    let seeds = compare::seeds_from(first, n, &format!("--seeds {n}"))?;
     let bar = ProgressBar::with_draw_target(Some(2 * n), ProgressDrawTarget::stderr());
     bar.set_style(
         ProgressStyle::with_template(

@@ -2,7 +2,7 @@
 //! objective averaged over several road seeds (the study library's Nelder–Mead search); writes
 //! the search history, a summary and the tuned scenario as TOML `run` accepts.
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use argmin::core::observers::Observe;
 use argmin::core::{State, KV};
 use magdamp_scenario::{output, ScenarioError};
@@ -123,12 +123,6 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         tune::set_start(&mut gains, name.trim(), v)?;
     }
     tune::check_starts(&gains)?;
-    if args.seeds == 0 {
-        bail!(ScenarioError::BadValue {
-            key: "--seeds".into(),
-            reason: "must be at least 1".into()
-        });
-    }
     let limits = (
         args.max_deflection
             .as_deref()
@@ -142,7 +136,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     let objective = tune::Objective::from(args.objective);
     let settings = TuneSettings {
         objective,
-        seeds: magdamp_study::ensemble::consecutive(scenario.simulation.seed, args.seeds),
+        seeds: magdamp_study::compare::seeds_from(scenario.simulation.seed, args.seeds, "--seeds")?,
         max_deflection_rms: limits.0,
         max_tire_load_rms: limits.1,
         max_iterations: args.iterations,

@@ -566,18 +566,10 @@ fn compare(
     let scenario = scenario_from(scenario, base_dir, &set, seed)?;
     let seeds = match (seeds, count) {
         (Some(s), _) => Some(s),
-        (None, Some(n)) => {
-            if scenario.simulation.seed.checked_add(n).is_none() {
-                return Err(ScenarioError::new_err(format!(
-                    "seeds: {n} seeds from {} on overflow 64 bits",
-                    scenario.simulation.seed
-                )));
-            }
-            Some(magdamp_study::ensemble::consecutive(
-                scenario.simulation.seed,
-                n,
-            ))
-        }
+        (None, Some(n)) => Some(
+            magdamp_study::compare::seeds_from(scenario.simulation.seed, n, "seeds")
+                .map_err(study_err)?,
+        ),
         (None, None) => None,
     };
     if seeds.as_ref().is_some_and(|s| s.is_empty()) {
@@ -620,16 +612,16 @@ fn tune(
     use magdamp_units::Dimension;
     let source = source_from(scenario, base_dir, &set, seed)?;
     let sc = read_source(py, &source)?;
-    let objective = match objective {
-        "body-acc" => Objective::BodyAcc,
-        "comfort" => Objective::Comfort,
-        "body-disp" => Objective::BodyDisp,
-        other => {
-            return Err(ScenarioError::new_err(format!(
-                "objective: \"{other}\" is not one of \"body-acc\", \"comfort\", \"body-disp\""
-            )))
-        }
-    };
+    let objective = Objective::from_key(objective).ok_or_else(|| {
+        let keys: Vec<String> = Objective::ALL
+            .iter()
+            .map(|o| format!("\"{}\"", o.key()))
+            .collect();
+        ScenarioError::new_err(format!(
+            "objective: \"{objective}\" is not one of {}",
+            keys.join(", ")
+        ))
+    })?;
     let mut gains = tune::tunable_gains(&sc).map_err(study_err)?;
     for (name, v) in &start {
         if !v.is_finite() {
@@ -640,9 +632,6 @@ fn tune(
         tune::set_start(&mut gains, name, *v).map_err(study_err)?;
     }
     tune::check_starts(&gains).map_err(study_err)?;
-    if seeds == 0 {
-        return Err(ScenarioError::new_err("seeds: must be at least 1"));
-    }
     let limit = |text: Option<&str>, dim, key| {
         text.map(|t| tune::positive_quantity(t, dim, key))
             .transpose()
@@ -650,7 +639,8 @@ fn tune(
     };
     let settings = tune::TuneSettings {
         objective,
-        seeds: magdamp_study::ensemble::consecutive(sc.simulation.seed, seeds),
+        seeds: magdamp_study::compare::seeds_from(sc.simulation.seed, seeds, "seeds")
+            .map_err(study_err)?,
         max_deflection_rms: limit(max_deflection, Dimension::LENGTH, "max_deflection")?,
         max_tire_load_rms: limit(max_tire_load, Dimension::FORCE, "max_tire_load")?,
         max_iterations: iterations,

@@ -79,6 +79,25 @@ pub fn over_seeds(metric: Metric, comparisons: &[Comparison]) -> Option<MetricOv
     })
 }
 
+/// The most road seeds a study over seeds takes (`--seeds N`): each is a whole run.
+pub const MAX_SEEDS: u64 = 10_000;
+
+/// `count` road seeds from `first` on (`--seeds N` from the scenario's seed): `first, first + 1,
+/// …`. Bad input, named `key`, unless `count` is 1 to [`MAX_SEEDS`] and the last seed fits in
+/// 64 bits (the seeds never wrap around).
+pub fn seeds_from(first: u64, count: u64, key: &str) -> Result<Vec<u64>> {
+    if !(1..=MAX_SEEDS).contains(&count) {
+        return Err(StudyError::bad(key, format!("must be 1 to {MAX_SEEDS}")));
+    }
+    if first.checked_add(count - 1).is_none() {
+        return Err(StudyError::bad(
+            key,
+            format!("seeds from {first} on overflow 64 bits"),
+        ));
+    }
+    Ok(ensemble::consecutive(first, count))
+}
+
 /// `scenario` against its passive twin on each of `seeds`. `tick` is called after each run.
 pub fn compare_over_seeds(
     scenario: &Scenario,

@@ -31,6 +31,14 @@ pub enum Objective {
 }
 
 impl Objective {
+    /// Every objective.
+    pub const ALL: [Objective; 3] = [Objective::BodyAcc, Objective::Comfort, Objective::BodyDisp];
+
+    /// The objective of a command-line name (`body-acc`).
+    pub fn from_key(key: &str) -> Option<Objective> {
+        Objective::ALL.into_iter().find(|o| o.key() == key)
+    }
+
     /// A phrase with the unit.
     pub fn describe(self) -> &'static str {
         match self {
