@@ -96,8 +96,8 @@ impl PaperSettings {
     fn closed_loop_runs(&self) -> u64 {
         let design = (self.design_turns.len() * self.design_gaps.len()) as u64 * self.design_seeds;
         // time response (paper and bench presets) + constant voltage (5 voltages, two roads) + Monte Carlo + design map
-        // + the designed damper on two roads against its passive twin and the paper's car.
-        4 + 10 + 2 * self.seeds + 2 * design + 6 * self.seeds
+        // + the two designed dampers on two roads against their passive twins and the paper's car.
+        4 + 10 + 2 * self.seeds + 2 * design + 12 * self.seeds
     }
 }
 
