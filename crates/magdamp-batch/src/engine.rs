@@ -261,7 +261,10 @@ pub fn execute(
     // Workers take runs in chunks (stepped together in SIMD lanes) and hand each chunk over at
     // once: one counter update and one channel message per chunk rather than per run. A chunk
     // is at most a quarter of a worker's share, so the last chunks balance the workers.
-    let chunk = ((end - start) / (workers as u64 * 4)).clamp(1, CHUNK);
+    // A chunk of fewer runs than the lanes would leave lanes idle: chunks are whole groups of
+    // the narrower lanes (8) where the share allows.
+    let share = ((end - start) / (workers as u64 * 4)).clamp(1, CHUNK);
+    let chunk = if share >= 8 { share - share % 8 } else { share };
     let (tx, rx) = mpsc::sync_channel::<(u64, Vec<RunResult>)>(256);
     pool.in_place_scope(|scope| {
         for _ in 0..workers {

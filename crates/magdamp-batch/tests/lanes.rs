@@ -74,15 +74,16 @@ const DRIVERS: [&str; 4] = [
     "[driver]\nmode = \"force\"\nmax_voltage = \"24 V\"\nmax_current = \"10 A\"\nmax_force = \"200 N\"",
 ];
 
-/// Every road kind in one group of lanes (their roads differ, their plant does not), for every
-/// controller: seeds differ too.
+/// Every road kind in one full group of lanes (their roads differ, their plant does not), for
+/// every controller: seeds differ too.
 #[test]
 fn every_road_and_controller_matches_the_scalar_engine() {
     for controller in CONTROLLERS {
-        let group: Vec<Scenario> = ROADS
-            .iter()
-            .enumerate()
-            .map(|(i, road)| scenario(&format!("{controller}\n{road}"), 1 + i as u64))
+        let group: Vec<Scenario> = (0..LANES)
+            .map(|i| {
+                let road = ROADS[i % ROADS.len()];
+                scenario(&format!("{controller}\n{road}"), 1 + i as u64)
+            })
             .collect();
         assert!(group.windows(2).all(|w| compatible(&w[0], &w[1])));
         assert_eq!(group.len(), LANES);

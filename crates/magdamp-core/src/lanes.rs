@@ -22,7 +22,7 @@ use crate::quarter_car::{Kernel, Plant, State, StepInput};
 use crate::sim::{Scenario, Simulation};
 
 /// Runs stepped together at most.
-pub const LANES: usize = 8;
+pub const LANES: usize = 16;
 
 /// Steps whose road samples are drawn ahead at most: a quiet stretch between events longer
 /// than this is stepped in several blocks.
@@ -104,7 +104,11 @@ fn run_group(group: &[Scenario]) -> Vec<Result<Summary>> {
         let first = &group[slots[0]].road;
         let shared_road =
             first.deterministic_at(0.0).is_some() && slots.iter().all(|&i| group[i].road == *first);
-        run_lanes::<LANES>(&mut lanes, shared_road);
+        if lanes.len() <= 8 {
+            run_lanes::<8>(&mut lanes, shared_road);
+        } else {
+            run_lanes::<LANES>(&mut lanes, shared_road);
+        }
         for (lane, i) in lanes.into_iter().zip(slots) {
             results[i] = Some(match lane.failed {
                 Some(e) => Err(e),
