@@ -8,7 +8,7 @@ use magdamp_scenario::output;
 use magdamp_study::design::scan::{
     self, Binding, FinalEntry, Finalist, Judged, LevelResult, ScanSpec,
 };
-use magdamp_study::design::{self, spec::value_text, table, Candidate, JournalEntry, Limit};
+use magdamp_study::design::{self, table, Candidate, JournalEntry};
 use magdamp_study::StudyError;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -162,238 +162,6 @@ struct ScanReport<'a> {
     speed: Speed,
 }
 
-/// A number cell: Rust's round-trip form, empty when not finite.
-fn num(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:?}")
-    } else {
-        String::new()
-    }
-}
-
-/// The chosen design of a level as a candidate row of its study (its number in the level that
-/// found it).
-fn chosen_candidate(scan: &ScanSpec, r: &LevelResult) -> Option<Candidate> {
-    let f = r.chosen()?;
-    let spec = &scan.levels[r.level].spec;
-    let v = r.verification.as_ref()?;
-    Some(design::candidate_with_values(
-        spec,
-        f.candidate,
-        0,
-        Vec::new(),
-        f.values.clone(),
-        v.outcome.clone(),
-    ))
-}
-
-fn finalists_csv(scan: &ScanSpec, r: &LevelResult) -> String {
-    let spec = &scan.levels[r.level].spec;
-    let mut h: Vec<String> = [
-        "from_level",
-        "candidate",
-        "chosen",
-        "search_target_score",
-        "selection_target_score",
-        "holds_limits",
-        "broken",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    for road in &spec.roads {
-        for m in &spec.objectives {
-            for s in ["mean", "ci_low", "ci_high"] {
-                h.push(format!("{}_selection_{s}_pct_{}", m.key(), road.name));
-            }
-        }
-        h.push(format!("mean_coil_power_w_selection_{}", road.name));
-    }
-    h.extend(spec.variables.iter().map(|v| v.key.clone()));
-    let mut s = h.join(",") + "\n";
-    for (i, f) in r.finalists.iter().enumerate() {
-        let mut c = vec![
-            f.from_level.to_string(),
-            f.candidate.to_string(),
-            (r.chosen == Some(i)).to_string(),
-            num(f.search_score),
-            num(f.selection.score),
-            f.selection.holds_limits.to_string(),
-            f.selection.broken.join("; "),
-        ];
-        for (k, _) in spec.roads.iter().enumerate() {
-            for m in &spec.objectives {
-                match f.selection.reduction(k, m.key()) {
-                    Some(x) => c.extend([num(x.mean), num(x.ci95_low), num(x.ci95_high)]),
-                    None => c.extend([String::new(), String::new(), String::new()]),
-                }
-            }
-            c.push(
-                f.selection
-                    .roads
-                    .get(k)
-                    .map_or(String::new(), |x| num(x.mean_coil_power_w.mean)),
-            );
-        }
-        c.extend(f.values.iter().enumerate().map(|(j, v)| {
-            if spec.applies(&f.values, j) {
-                value_text(v)
-            } else {
-                String::new()
-            }
-        }));
-        s += &c
-            .iter()
-            .map(|x| table::csv_cell(x))
-            .collect::<Vec<_>>()
-            .join(",");
-        s.push('\n');
-    }
-    s
-}
-
-fn scan_csv(scan: &ScanSpec, results: &[LevelResult]) -> String {
-    let study = &scan.study;
-    let mut h: Vec<String> = vec!["level".into(), "label".into()];
-    h.extend(scan.keys.iter().map(|k| k.name.clone()));
-    h.extend(
-        [
-            "evaluations",
-            "feasible_candidates",
-            "chosen_from_level",
-            "chosen_candidate",
-        ]
-        .iter()
-        .map(|s| s.to_string()),
-    );
-    h.extend(study.variables.iter().map(|v| v.key.clone()));
-    if study.winding {
-        h.extend(table::WINDING_COLUMNS.iter().map(|c| c.to_string()));
-    }
-    for road in &study.roads {
-        for m in &study.objectives {
-            for s in [
-                "search_mean",
-                "selection_ci_low",
-                "fresh_mean",
-                "fresh_ci_low",
-                "fresh_ci_high",
-            ] {
-                h.push(format!("{}_{s}_pct_{}", m.key(), road.name));
-            }
-        }
-        for s in ["mean", "ci_low", "ci_high"] {
-            h.push(format!("mean_coil_power_w_fresh_{s}_{}", road.name));
-        }
-    }
-    h.extend(
-        Limit::ALL
-            .iter()
-            .map(|l| format!("fresh_max_{}", l.column())),
-    );
-    h.extend(
-        [
-            "fresh_seeds",
-            "holds_limits",
-            "clears_targets",
-            "reaches",
-            "binds",
-        ]
-        .iter()
-        .map(|s| s.to_string()),
-    );
-    let mut s = h.join(",") + "\n";
-    for r in results {
-        let l = &scan.levels[r.level];
-        let spec = &l.spec;
-        let mut c = vec![l.number.to_string(), l.label.clone()];
-        c.extend(l.settings.iter().map(|(_, v)| v.clone()));
-        c.push(r.search.candidates.len().to_string());
-        c.push(
-            r.search
-                .candidates
-                .iter()
-                .filter(|c| c.feasible())
-                .count()
-                .to_string(),
-        );
-        let empty = |n: usize| std::iter::repeat_n(String::new(), n);
-        match (r.chosen(), &r.verification) {
-            (Some(f), Some(v)) => {
-                c.push(f.from_level.to_string());
-                c.push(f.candidate.to_string());
-                c.extend(f.values.iter().enumerate().map(|(j, x)| {
-                    if spec.applies(&f.values, j) {
-                        value_text(x)
-                    } else {
-                        String::new()
-                    }
-                }));
-                if study.winding {
-                    match design::winding_of(spec, &f.values) {
-                        Some(w) => c.extend(
-                            [
-                                w.coil.turns,
-                                w.resistance,
-                                w.coil.inductance,
-                                w.coil.copper_mass,
-                                w.thermal_resistance,
-                            ]
-                            .map(num),
-                        ),
-                        None => c.extend(empty(table::WINDING_COLUMNS.len())),
-                    }
-                }
-                for (k, _) in study.roads.iter().enumerate() {
-                    for (j, m) in study.objectives.iter().enumerate() {
-                        c.push(num(f
-                            .search_per_road
-                            .get(k)
-                            .and_then(|x| x.get(j))
-                            .copied()
-                            .unwrap_or(f64::NAN)));
-                        c.push(
-                            f.selection
-                                .reduction(k, m.key())
-                                .map_or(String::new(), |x| num(x.ci95_low)),
-                        );
-                        match v.reduction(k, m.key()) {
-                            Some(x) => c.extend([num(x.mean), num(x.ci95_low), num(x.ci95_high)]),
-                            None => c.extend(empty(3)),
-                        }
-                    }
-                    match v.roads.get(k) {
-                        Some(x) => {
-                            let p = x.mean_coil_power_w;
-                            c.extend([num(p.mean), num(p.ci95_low), num(p.ci95_high)]);
-                        }
-                        None => c.extend(empty(3)),
-                    }
-                }
-                c.extend(v.limits.iter().map(|(_, x)| num(*x)));
-                c.push(v.seeds.len().to_string());
-                c.push(v.holds_limits.to_string());
-                c.push(v.clears_targets.to_string());
-                c.push(v.reaches().to_string());
-                c.push(scan::binding(spec, &f.values, v).text());
-            }
-            _ => {
-                let n = h.len() - c.len() - 5;
-                c.extend(empty(n));
-                c.extend(["0".into(), "false".into(), "false".into(), "false".into()]);
-                c.push("no finalist held the limits on the selection seeds".into());
-            }
-        }
-        s += &c
-            .iter()
-            .map(|x| table::csv_cell(x))
-            .collect::<Vec<_>>()
-            .join(",");
-        s.push('\n');
-    }
-    s
-}
-
 fn write_level(scan: &ScanSpec, out: &Path, r: &LevelResult) -> Result<()> {
     let spec = &scan.levels[r.level].spec;
     let d = level_dir(out, r.level);
@@ -406,8 +174,8 @@ fn write_level(scan: &ScanSpec, out: &Path, r: &LevelResult) -> Result<()> {
         .map(|&i| &r.search.candidates[i])
         .collect();
     output::write_text(&d.join("pareto.csv"), &table::csv(spec, &front))?;
-    output::write_text(&d.join("finalists.csv"), &finalists_csv(scan, r))?;
-    if let (Some(f), Some(c)) = (r.chosen(), chosen_candidate(scan, r)) {
+    output::write_text(&d.join("finalists.csv"), &table::finalists_csv(scan, r))?;
+    if let (Some(f), Some(c)) = (r.chosen(), r.chosen_candidate(scan)) {
         for (k, road) in spec.roads.iter().enumerate() {
             let head = format!(
                 "# The design chosen at level {} ({}) of the scan \"{}\": candidate {} of level {},\n\
@@ -554,7 +322,10 @@ pub(super) fn run(args: &DesignArgs, text: &str, dir: &Path) -> Result<()> {
         let elapsed = clock.elapsed().as_secs_f64();
         let cpu = cpu_seconds() - cpu_before;
         let answer = scan::answer(&scan, &results);
-        output::write_text(&args.out.join("scan.csv"), &scan_csv(&scan, &results))?;
+        output::write_text(
+            &args.out.join("scan.csv"),
+            &table::scan_csv(&scan, &results),
+        )?;
         let report = ScanReport {
             scan: &scan,
             levels: results.iter().map(|r| level_report(&scan, r)).collect(),
@@ -575,7 +346,7 @@ pub(super) fn run(args: &DesignArgs, text: &str, dir: &Path) -> Result<()> {
             .iter()
             .find(|r| r.reaches())
             .or(results.last())
-            .and_then(|r| Some((r, chosen_candidate(&scan, r)?)));
+            .and_then(|r| Some((r, r.chosen_candidate(&scan)?)));
         if let Some((r, c)) = shown {
             if let Some(mut f) = magdamp_report::design::coil_figure(&scan.levels[r.level].spec, &c)
             {

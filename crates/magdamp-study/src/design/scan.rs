@@ -23,8 +23,8 @@
 
 use super::spec::{parse_study, value_text};
 use super::{
-    candidate_with_values, evaluate_detailed, target_score, DesignResult, DesignSpec, Domain,
-    Journal, Limit, NoJournal, Outcome, PassiveCache,
+    candidate_with_values, evaluate_detailed, target_score, Candidate, DesignResult, DesignSpec,
+    Domain, Journal, Limit, NoJournal, Outcome, PassiveCache,
 };
 use crate::error::{Result, StudyError};
 use crate::Progress;
@@ -551,6 +551,21 @@ impl LevelResult {
     /// Reaches the targets on the verification seeds.
     pub fn reaches(&self) -> bool {
         self.verification.as_ref().is_some_and(Judged::reaches)
+    }
+
+    /// The chosen design as a candidate row of this level of `scan` (its number in the level
+    /// that found it), with its verification's outcome; `None` without a verified choice.
+    pub fn chosen_candidate(&self, scan: &ScanSpec) -> Option<Candidate> {
+        let f = self.chosen()?;
+        let v = self.verification.as_ref()?;
+        Some(candidate_with_values(
+            &scan.levels[self.level].spec,
+            f.candidate,
+            0,
+            Vec::new(),
+            f.values.clone(),
+            v.outcome.clone(),
+        ))
     }
 }
 
