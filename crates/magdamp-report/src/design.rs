@@ -4,7 +4,7 @@
 use crate::plot::{
     Axis, Figure, Legend, Panel, Series, Style, PALETTE, PASSIVE, REFERENCE, SEMI_ACTIVE,
 };
-use magdamp_core::analysis::welch;
+use magdamp_core::analysis::{welch, MeanCi};
 use magdamp_core::{simulate, Row, TimeSeries};
 use magdamp_study::design::{self, Candidate, DesignResult, DesignSpec};
 
@@ -404,36 +404,48 @@ fn magnet_label(spec: &DesignSpec, c: &Candidate, thickness_mm: f64) -> String {
     format!("permanent magnet ({grade}{thickness_mm:.1} mm thick)")
 }
 
+/// One error-bar series per road of `scan`: at each level of `results` the mean and 95 % CI
+/// that `stat(level, road)` gives (a level without one is left out), the roads side by side.
+fn road_series(
+    scan: &design::scan::ScanSpec,
+    results: &[design::scan::LevelResult],
+    mut stat: impl FnMut(&design::scan::LevelResult, usize) -> Option<MeanCi>,
+) -> Vec<Series> {
+    let roads = scan.study.roads.len().max(1);
+    let offset = |r: usize| 0.24 * (r as f64 - (roads as f64 - 1.0) / 2.0) / roads as f64 * 2.0;
+    let mut series = Vec::new();
+    for (r, road) in scan.study.roads.iter().enumerate() {
+        let (mut points, mut bars) = (Vec::new(), Vec::new());
+        for res in results {
+            let Some(s) = stat(res, r) else { continue };
+            points.push((res.level as f64 + offset(r), s.mean));
+            bars.push((s.ci95_low, s.ci95_high));
+        }
+        series.push(Series::error_bars(
+            format!("road {}", road.name),
+            PALETTE[r % PALETTE.len()],
+            points,
+            bars,
+        ));
+    }
+    series
+}
+
 /// A scan's answer as a figure: for each objective, every level's chosen design on the fresh
 /// seeds (mean and 95 % CI, one marker per road) against the level, with the target; and the
 /// mean coil loss it used on each road, with the level's mean-power limit.
 pub fn scan_figure(scan: &design::scan::ScanSpec, results: &[design::scan::LevelResult]) -> Figure {
     let labels: Vec<String> = scan.levels.iter().map(|l| l.label.clone()).collect();
     let x_label = format!("level: {}", scan.keys[0].name);
-    let roads = scan.study.roads.len().max(1);
-    let offset = |r: usize| 0.24 * (r as f64 - (roads as f64 - 1.0) / 2.0) / roads as f64 * 2.0;
     let mut seeds = 0;
     let mut panels = Vec::new();
     for m in &scan.study.objectives {
-        let mut series = Vec::new();
-        for (r, road) in scan.study.roads.iter().enumerate() {
-            let (mut points, mut bars) = (Vec::new(), Vec::new());
-            for res in results {
-                let Some(v) = &res.verification else { continue };
-                let Some(s) = v.reduction(r, m.key()) else {
-                    continue;
-                };
-                seeds = v.seeds.len();
-                points.push((res.level as f64 + offset(r), s.mean));
-                bars.push((s.ci95_low, s.ci95_high));
-            }
-            series.push(Series::error_bars(
-                format!("road {}", road.name),
-                PALETTE[r % PALETTE.len()],
-                points,
-                bars,
-            ));
-        }
+        let mut series = road_series(scan, results, |res, r| {
+            let v = res.verification.as_ref()?;
+            let s = v.reduction(r, m.key())?;
+            seeds = v.seeds.len();
+            Some(*s)
+        });
         if let Some((_, t)) = scan.study.targets.iter().find(|(k, _)| k == m) {
             series.push(Series::dashed(
                 format!("target {t} %"),
@@ -451,28 +463,12 @@ pub fn scan_figure(scan: &design::scan::ScanSpec, results: &[design::scan::Level
             .legend(Legend::Auto),
         );
     }
-    let mut series = Vec::new();
-    for (r, road) in scan.study.roads.iter().enumerate() {
-        let (mut points, mut bars) = (Vec::new(), Vec::new());
-        for res in results {
-            let Some(s) = res
-                .verification
-                .as_ref()
-                .and_then(|v| v.roads.get(r))
-                .map(|x| x.mean_coil_power_w)
-            else {
-                continue;
-            };
-            points.push((res.level as f64 + offset(r), s.mean));
-            bars.push((s.ci95_low, s.ci95_high));
-        }
-        series.push(Series::error_bars(
-            format!("road {}", road.name),
-            PALETTE[r % PALETTE.len()],
-            points,
-            bars,
-        ));
-    }
+    let mut series = road_series(scan, results, |res, r| {
+        res.verification
+            .as_ref()
+            .and_then(|v| v.roads.get(r))
+            .map(|x| x.mean_coil_power_w)
+    });
     let limit: Vec<(f64, f64)> = scan
         .levels
         .iter()
