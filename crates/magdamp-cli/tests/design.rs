@@ -3,22 +3,11 @@
 //! its reported reductions exactly, a killed-then-resumed study equals an uninterrupted one, and
 //! bad study files are refused (exit 2, the key named, nothing written).
 
-#[path = "../../magdamp-report/tests/common/legend_check.rs"]
-mod legend_check;
+mod common;
 
-use assert_cmd::Command;
-use serde_json::Value;
+use common::{json, legend_check, magdamp, read_rows as csv, study};
 use std::fs;
-use std::path::Path;
 use tempfile::TempDir;
-
-fn magdamp() -> Command {
-    Command::cargo_bin("magdamp").unwrap()
-}
-
-fn json(path: &Path) -> Value {
-    serde_json::from_str(&fs::read_to_string(path).unwrap()).unwrap()
-}
 
 const STUDY: &str = r#"
 [study]
@@ -48,23 +37,6 @@ min_stability_margin = 0.2
 [objectives]
 maximise = ["body_disp_rms", "body_acc_rms"]
 "#;
-
-fn study(dir: &Path, text: &str) -> std::path::PathBuf {
-    let p = dir.join("study.toml");
-    fs::write(&p, text).unwrap();
-    p
-}
-
-/// Rows of a CSV as (header, rows of cells); cells may be quoted.
-fn csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut r = csv::Reader::from_path(path).unwrap();
-    let h = r.headers().unwrap().iter().map(String::from).collect();
-    let rows = r
-        .records()
-        .map(|x| x.unwrap().iter().map(String::from).collect())
-        .collect();
-    (h, rows)
-}
 
 #[test]
 fn pareto_rows_are_feasible_non_dominated_and_rerun_exactly() {

@@ -4,23 +4,14 @@
 //! a scan killed inside a level and resumed equals an uninterrupted one; bad `[scan]` tables are
 //! refused (exit 2, the key named, nothing written).
 
-#[path = "../../magdamp-report/tests/common/legend_check.rs"]
-mod legend_check;
+mod common;
 
-use assert_cmd::Command;
+use common::{json, legend_check, magdamp, read_records as csv, study};
 use serde_json::Value;
 use std::collections::HashMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 use tempfile::TempDir;
-
-fn magdamp() -> Command {
-    Command::cargo_bin("magdamp").unwrap()
-}
-
-fn json(path: &Path) -> Value {
-    serde_json::from_str(&fs::read_to_string(path).unwrap()).unwrap()
-}
 
 /// Two roads, two levels of the mean-power limit, tiny searches.
 const SCAN: &str = r#"
@@ -72,24 +63,6 @@ label = "constraints.max_mean_coil_power"
 max_mean_coil_power = ["6 W", "8 W"]
 max_deflection = ["30 mm", "40 mm"]
 "#;
-
-fn study(dir: &Path, text: &str) -> PathBuf {
-    let p = dir.join("study.toml");
-    fs::write(&p, text).unwrap();
-    p
-}
-
-/// A CSV as rows of column → cell.
-fn csv(path: &Path) -> Vec<HashMap<String, String>> {
-    let mut r = csv::Reader::from_path(path).unwrap();
-    let h: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
-    r.records()
-        .map(|x| {
-            let x = x.unwrap();
-            h.iter().cloned().zip(x.iter().map(String::from)).collect()
-        })
-        .collect()
-}
 
 fn f(row: &HashMap<String, String>, col: &str) -> f64 {
     row.get(col)

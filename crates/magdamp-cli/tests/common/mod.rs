@@ -2,10 +2,15 @@
 #![allow(dead_code)] // each test file uses some of them
 
 use assert_cmd::Command;
+use std::collections::HashMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
+
+/// The report's check that a figure's legends do not overlap its data.
+#[path = "../../../magdamp-report/tests/common/legend_check.rs"]
+pub mod legend_check;
 
 /// The `magdamp` binary of this build.
 pub fn magdamp() -> Command {
@@ -19,7 +24,25 @@ pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
-/// A CSV (`runs.csv`, `candidates.csv`) as header + rows of fields.
+/// The JSON file at `path`.
+pub fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Writes the design study `text` to `dir/study.toml` and returns the path.
+pub fn study(dir: &Path, text: &str) -> PathBuf {
+    write(dir, "study.toml", text)
+}
+
+/// A CSV as rows of column → cell.
+pub fn read_records(path: &Path) -> Vec<HashMap<String, String>> {
+    let (header, rows) = read_rows(path);
+    rows.into_iter()
+        .map(|row| header.iter().cloned().zip(row).collect())
+        .collect()
+}
+
+/// A CSV (`runs.csv`, `candidates.csv`) as header + rows of fields (cells may be quoted).
 pub fn read_rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let mut r = csv::Reader::from_path(path).unwrap();
     let header = r.headers().unwrap().iter().map(str::to_string).collect();
