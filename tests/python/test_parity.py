@@ -14,11 +14,7 @@ round-trip form, so `==` on parsed values means bit-identical):
 
 from __future__ import annotations
 
-import csv
 import json
-import math
-import os
-import subprocess
 import warnings
 from pathlib import Path
 
@@ -26,28 +22,9 @@ import numpy as np
 import pytest
 
 import magdamp
+from helpers import REPO, cli, read_rows, same_cell, same_number
 
-REPO = Path(__file__).resolve().parents[2]
-BIN = Path(os.environ.get("MAGDAMP_BIN", REPO / "target/release/magdamp"))
 CONTROL = REPO / "tests/control"
-
-
-def cli(*args: str) -> subprocess.CompletedProcess:
-    proc = subprocess.run([str(BIN), *map(str, args)], capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stderr
-    return proc
-
-
-def read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
-    with open(path, newline="") as fh:
-        rows = list(csv.reader(fh))
-    return rows[0], rows[1:]
-
-
-def same_number(cell: str, value) -> bool:
-    if cell == "":
-        return isinstance(value, float) and math.isnan(value)
-    return float(cell) == value
 
 
 def assert_columns_equal_csv(columns: dict, path: Path):
@@ -225,15 +202,7 @@ def test_geometry_design_equals_the_cli(wound):
         h, rs = read_rows(path)
         for j, key in enumerate(h):
             for r, value in zip(rs, cols[key]):
-                cell = r[j]
-                if isinstance(value, (bool, np.bool_)):
-                    assert cell == ("true" if value else "false"), (name, key)
-                elif isinstance(value, (float, np.floating)):
-                    assert same_number(cell, float(value)), (name, key, cell, value)
-                elif isinstance(value, (int, np.integer)):
-                    assert int(cell) == value, (name, key)
-                else:
-                    assert cell == value, (name, key)
+                assert same_cell(r[j], value), (name, key, r[j], value)
     # The winding's turns and resistance follow from the geometry in every candidate.
     assert "magnet.turns" in header or any("turns" in h for h in header), header
     report = json.loads((out / "design.json").read_text())

@@ -9,18 +9,14 @@ from __future__ import annotations
 
 import csv
 import json
-import os
-import subprocess
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import magdamp
+from helpers import REPO, cli, read_csv, same_cell
 
-REPO = Path(__file__).resolve().parents[2]
-BIN = Path(os.environ.get("MAGDAMP_BIN", REPO / "target/release/magdamp"))
 SKYHOOK = str(REPO / "tests/control/skyhook_iso_c.toml")
 
 STUDY = """
@@ -60,17 +56,6 @@ max_voltage = "24 V"
 [objectives]
 maximise = ["body_disp_rms", "body_acc_rms"]
 """
-
-
-def cli(*args: str) -> subprocess.CompletedProcess:
-    proc = subprocess.run([str(BIN), *args], capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stderr
-    return proc
-
-
-def read_csv(path: Path) -> list[dict[str, str]]:
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
 
 
 # --- compare -------------------------------------------------------------------------------
@@ -186,15 +171,7 @@ def test_design_equals_the_cli(design_run):
     assert len(rows) == len(got.candidates["candidate"]) == 16
     for j, row in enumerate(rows):
         for key in header:
-            cell, value = row[key], got.candidates[key][j]
-            if isinstance(value, (bool, np.bool_)):
-                assert cell == ("true" if value else "false"), (j, key)
-            elif isinstance(value, (float, np.floating)):
-                assert (cell == "" and np.isnan(value)) or float(cell) == value, (j, key)
-            elif isinstance(value, (int, np.integer)):
-                assert int(cell) == value, (j, key)
-            else:
-                assert cell == value, (j, key)
+            assert same_cell(row[key], got.candidates[key][j]), (j, key)
     front = read_csv(out / "pareto.csv")
     assert [int(r["candidate"]) for r in front] == list(got.pareto["candidate"])
     report = json.loads((out / "design.json").read_text())
