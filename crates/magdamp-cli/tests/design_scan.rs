@@ -91,6 +91,12 @@ fn scan_rows_are_the_levels_candidates_and_rerun_with_compare() {
     assert!(stdout.contains("answer: "), "{stdout}");
 
     let rows = csv(&out.join("scan.csv"));
+    // The new column is the last: readers of the earlier columns by position still work.
+    let (header, _) = common::read_rows(&out.join("scan.csv"));
+    assert_eq!(
+        header.last().map(String::as_str),
+        Some("fresh_min_stability_margin")
+    );
     assert_eq!(rows.len(), 2);
     let report = json(&out.join("scan.json"));
     let mut first_reaching = None;
@@ -141,6 +147,20 @@ fn scan_rows_are_the_levels_candidates_and_rerun_with_compare() {
                     "{m} {road}"
                 );
             }
+        }
+        // The static stability margin is a lower-bound limit: its smallest value over the
+        // fresh runs is the chosen hardware's margin (the same in every run), under its own
+        // name and, as before, under fresh_max_stability_margin.
+        assert_eq!(
+            f(row, "fresh_min_stability_margin"),
+            f(c, "stability_margin")
+        );
+        assert_eq!(
+            row["fresh_min_stability_margin"],
+            row["fresh_max_stability_margin"]
+        );
+        if row["holds_limits"] == "true" {
+            assert!(f(row, "fresh_min_stability_margin") >= 0.2);
         }
         // It is one of the level's finalists, marked chosen; the design chosen at the level
         // before is a finalist too.

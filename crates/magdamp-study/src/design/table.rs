@@ -211,12 +211,19 @@ pub fn finalists_csv(scan: &ScanSpec, r: &LevelResult) -> String {
     s
 }
 
+/// The limits that are lower bounds (a design holds one when its value is at least the limit).
+/// `scan.csv` gives their smallest value over the fresh runs as `fresh_min_…`, in the last
+/// columns; the `fresh_max_…` column of the same quantity, kept under its old name, holds the
+/// same minimum.
+const LOWER_LIMITS: [Limit; 1] = [Limit::StabilityMargin];
+
 /// `scan.csv`: one row per level with the scanned values, the candidates evaluated and
 /// feasible, the chosen design (its level and candidate, variables and winding), per road and
 /// objective its search-seed mean, selection lower bound and fresh-seed mean with the 95 %
 /// interval, its fresh-seed mean coil loss with the interval, each constrained quantity over the
-/// fresh runs, and whether it holds the limits, clears the targets and reaches them, and what
-/// binds.
+/// fresh runs (`fresh_max_…`: the largest value, or the smallest for a lower-bound limit), and
+/// whether it holds the limits, clears the targets and reaches them, what binds, and last the
+/// lower-bound limits' smallest values under their own names (`fresh_min_…`).
 pub fn scan_csv(scan: &ScanSpec, results: &[LevelResult]) -> String {
     let study = &scan.study;
     let mut h: Vec<String> = vec!["level".into(), "label".into()];
@@ -266,6 +273,11 @@ pub fn scan_csv(scan: &ScanSpec, results: &[LevelResult]) -> String {
         ]
         .iter()
         .map(|s| s.to_string()),
+    );
+    h.extend(
+        LOWER_LIMITS
+            .iter()
+            .map(|l| format!("fresh_min_{}", l.column())),
     );
     let mut s = h.join(",") + "\n";
     for r in results {
@@ -321,12 +333,19 @@ pub fn scan_csv(scan: &ScanSpec, results: &[LevelResult]) -> String {
                 c.push(v.clears_targets.to_string());
                 c.push(v.reaches().to_string());
                 c.push(scan::binding(spec, &f.values, v).text());
+                c.extend(LOWER_LIMITS.iter().map(|l| {
+                    v.limits
+                        .iter()
+                        .find(|(k, _)| *k == l.column())
+                        .map_or(String::new(), |(_, x)| num(*x))
+                }));
             }
             _ => {
-                let n = h.len() - c.len() - 5;
+                let n = h.len() - c.len() - 5 - LOWER_LIMITS.len();
                 c.extend(empty(n));
                 c.extend(["0".into(), "false".into(), "false".into(), "false".into()]);
                 c.push("no finalist held the limits on the selection seeds".into());
+                c.extend(empty(LOWER_LIMITS.len()));
             }
         }
         s += &csv_line(&c);
