@@ -227,22 +227,7 @@ fn bad_study_files_name_the_key_and_write_nothing() {
         ),
         ("seeds = 2", "seeds = 0", "road[0].seeds"),
     ];
-    let dir = TempDir::new().unwrap();
-    for (from, to, needle) in cases {
-        assert!(STUDY.contains(from), "{from}");
-        let spec = study(dir.path(), &STUDY.replacen(from, to, 1));
-        let out = dir.path().join("out");
-        let a = magdamp()
-            .arg("design")
-            .arg(&spec)
-            .arg("--out")
-            .arg(&out)
-            .assert()
-            .code(2);
-        let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
-        assert!(err.contains(needle), "{to}: {err}");
-        assert!(!out.exists(), "{to}: something was written");
-    }
+    common::refused_edits(STUDY, &cases);
 }
 
 const GEOMETRY: &str = r#"

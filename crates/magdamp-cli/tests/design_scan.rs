@@ -411,16 +411,7 @@ fn bad_scans_name_the_key_and_write_nothing() {
             "objectives.targets",
         ),
     ];
-    let dir = TempDir::new().unwrap();
-    for (from, to, needle) in cases {
-        assert!(SCAN.contains(from), "{from}");
-        let spec = study(dir.path(), &SCAN.replacen(from, to, 1));
-        let out = dir.path().join("out");
-        let a = run_scan(&spec, &out, &[]).code(2);
-        let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
-        assert!(err.contains(needle), "{to}: {err}");
-        assert!(!out.exists(), "{to}: something was written");
-    }
+    common::refused_edits(SCAN, &cases);
 }
 
 #[test]

@@ -91,3 +91,24 @@ pub fn wait_for_lines(csv: &Path, lines: usize) {
         std::thread::sleep(Duration::from_millis(1));
     }
 }
+
+/// For each `(from, to, needle)`: the design study `text` with `from` replaced by `to` is
+/// refused by `magdamp design` (exit status 2, stderr naming `needle`) and nothing is written.
+pub fn refused_edits(text: &str, cases: &[(&str, &str, &str)]) {
+    let dir = tempfile::TempDir::new().unwrap();
+    for (from, to, needle) in cases {
+        assert!(text.contains(from), "{from}");
+        let spec = study(dir.path(), &text.replacen(from, to, 1));
+        let out = dir.path().join("out");
+        let a = magdamp()
+            .arg("design")
+            .arg(&spec)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .code(2);
+        let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
+        assert!(err.contains(needle), "{to}: {err}");
+        assert!(!out.exists(), "{to}: something was written");
+    }
+}
