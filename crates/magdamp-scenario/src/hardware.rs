@@ -401,6 +401,22 @@ pub fn comment_block(hw: &ResolvedHardware, scenario: &Scenario) -> String {
             c.cooling_surface(&spec.thermal) * 1e4,
             spec.thermal.heat_transfer_coefficient
         ));
+        // What the coil can do to the pull at rest: the force at the static gap with no
+        // current and with the steady current at the largest voltage, either way (the driver's
+        // current limit applies too). Positive current weakens the pull.
+        let i = hot.current.min(qc.driver.max_current);
+        let z = qc.magnet.static_gap;
+        let (weak, rest, strong) = (
+            qc.magnet.force(z, i),
+            qc.magnet.force(z, 0.0),
+            qc.magnet.force(z, -i),
+        );
+        line(format!(
+            "  pull at the {:.2} mm static gap: {rest:.1} N at 0 A, {weak:.1} N at +{i:.3} A, \
+             {strong:.1} N at −{i:.3} A: the coil moves it by {:.1} N",
+            z * 1e3,
+            strong - weak
+        ));
     }
     out
 }

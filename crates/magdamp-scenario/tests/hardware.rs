@@ -233,3 +233,45 @@ fn show_prints_the_resolved_values_and_reads_back() {
         "{shown}"
     );
 }
+
+/// The pull `show` prints, against eq. 5 of the model worked by hand from the resolved SI values:
+/// `F = μ0 S (N i + H_c d_m)² / (2 x_e²)`, `x_e = z0 + d_m S / (μ_r S_m)`, at `i = 0` and at the
+/// steady current at the driver's largest voltage, either sign.
+#[test]
+fn show_prints_the_pull_at_the_static_gap() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("wound.toml");
+    std::fs::write(&file, GEOMETRY).unwrap();
+    let shown = magdamp_scenario::show(file.to_str().unwrap()).unwrap();
+    let (s, hw) =
+        magdamp_scenario::with_hardware(GEOMETRY.parse().unwrap(), Path::new(".")).unwrap();
+    let (spec, props) = hw.coil.unwrap();
+    let qc = &s.quarter_car;
+    let m = &qc.magnet;
+    let i = props
+        .at_voltage(qc.driver.max_voltage, &spec.thermal)
+        .current
+        .min(qc.driver.max_current);
+    let mu0 = 4.0e-7 * std::f64::consts::PI;
+    let x_e = m.static_gap + m.thickness * m.core_area / (m.relative_permeability * m.pole_area);
+    let pull = |i: f64| {
+        let mmf = m.turns * i + m.coercivity * m.thickness;
+        mu0 * m.core_area * mmf * mmf / (2.0 * x_e * x_e)
+    };
+    let line = shown
+        .lines()
+        .find(|l| l.contains("pull at the"))
+        .unwrap_or_else(|| panic!("show lacks the pull:\n{shown}"));
+    let expected = format!(
+        "pull at the {:.2} mm static gap: {:.1} N at 0 A, {:.1} N at +{i:.3} A, {:.1} N at −{i:.3} A: \
+         the coil moves it by {:.1} N",
+        m.static_gap * 1e3,
+        pull(0.0),
+        pull(i),
+        pull(-i),
+        pull(-i) - pull(i)
+    );
+    assert!(line.ends_with(&expected), "{line}\nexpected …{expected}");
+    // Positive current weakens the pull (H_c < 0), negative strengthens it.
+    assert!(pull(i) < pull(0.0) && pull(0.0) < pull(-i));
+}
