@@ -44,7 +44,8 @@ impl<R: Excitation> Stepper<R> {
     }
 
     /// `n` steps with `command` held: [`Stepper::step`] `n` times, with the plant's kernel chosen
-    /// once rather than at every step. Stops at the first step whose state is not finite.
+    /// once rather than at every step. Stops at the first step whose state is not finite (the
+    /// road source has then given one sample more than the steps taken: a failed run ends).
     #[inline]
     pub fn step_n(&mut self, command: f64, n: usize) -> Result<()> {
         match self.plant.kernel() {
@@ -57,8 +58,15 @@ impl<R: Excitation> Stepper<R> {
 
     #[inline(always)]
     fn step_n_as(&mut self, kernel: Kernel, command: f64, n: usize) -> Result<()> {
-        for _ in 0..n {
-            let road_next = self.road.next_sample();
+        // Each step's road sample is drawn one step ahead, so that computing it (a `sin` for
+        // the sine road) overlaps the step before rather than delaying the step that needs it.
+        let mut road_next = self.road.next_sample();
+        for i in 0..n {
+            let ahead = if i + 1 < n {
+                self.road.next_sample()
+            } else {
+                0.0
+            };
             let input = StepInput {
                 road_start: self.road_now,
                 road_end: road_next,
@@ -66,6 +74,7 @@ impl<R: Excitation> Stepper<R> {
             };
             self.plant.step_as(kernel, &mut self.state, &input, self.h);
             self.road_now = road_next;
+            road_next = ahead;
             self.k += 1;
             if let Some(variable) = self.state.non_finite() {
                 return Err(ModelError::NonFinite {
