@@ -244,19 +244,29 @@ pub fn run(args: &DesignArgs) -> Result<()> {
     ));
     let clock = Instant::now();
     let cpu_before = cpu_seconds();
-    let result = design::run(&spec, evaluations, &mut journal, &bar)?;
-    let elapsed = clock.elapsed().as_secs_f64();
-    let cpu = cpu_seconds() - cpu_before;
+    // The search is timed without the verification.
+    let (mut elapsed, mut cpu) = (0.0, 0.0);
+    let design::report::Studied {
+        result,
+        verification,
+    } = design::report::search_and_verify(
+        &spec,
+        evaluations,
+        args.quick,
+        true,
+        &mut journal,
+        &bar,
+        None,
+        &mut |_| {
+            elapsed = clock.elapsed().as_secs_f64();
+            cpu = cpu_seconds() - cpu_before;
+        },
+    )?;
     let threads = rayon::current_num_threads();
     let evaluated = result.candidates.len() - result.resumed;
     let eps = evaluated as f64 / elapsed.max(1e-9);
     let sps = result.steps as f64 / elapsed.max(1e-9) / threads as f64;
 
-    let verify_seeds = design::report::verify_seeds(&spec, args.quick);
-    let verification = result
-        .best
-        .map(|b| design::verify(&spec, &result.candidates[b].values, &verify_seeds))
-        .transpose()?;
     let speed = Speed {
         elapsed_s: elapsed,
         cpu_s: cpu,

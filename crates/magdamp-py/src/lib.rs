@@ -838,25 +838,27 @@ impl Design {
         verify: bool,
         map: Option<Py<PyAny>>,
     ) -> PyResult<(Vec<Vec<String>>, Vec<Vec<String>>, String)> {
-        use magdamp_study::design::{self, report, table, NoJournal};
+        use magdamp_study::design::{report, table, Evaluator, NoJournal};
         let spec = &self.spec;
         let n = evaluations.unwrap_or(spec.evaluations(quick));
         if n == 0 {
             return Err(ScenarioError::new_err("evaluations: must be at least 1"));
         }
         py.detach(|| {
-            let result = match map {
-                Some(f) => design::run_with(spec, n, &mut NoJournal, &(), &mut PyMap(f))?,
-                None => design::run(spec, n, &mut NoJournal, &())?,
-            };
-            let verification = match (verify, result.best) {
-                (true, Some(b)) => Some(design::verify(
-                    spec,
-                    &result.candidates[b].values,
-                    &report::verify_seeds(spec, quick),
-                )?),
-                _ => None,
-            };
+            let mut remote = map.map(PyMap);
+            let report::Studied {
+                result,
+                verification,
+            } = report::search_and_verify(
+                spec,
+                n,
+                quick,
+                verify,
+                &mut NoJournal,
+                &(),
+                remote.as_mut().map(|m| m as &mut dyn Evaluator),
+                &mut |_| {},
+            )?;
             let rows = |idx: &mut dyn Iterator<Item = usize>| {
                 idx.map(|i| table::cells(spec, &result.candidates[i]))
                     .collect::<Vec<_>>()

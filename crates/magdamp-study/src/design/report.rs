@@ -3,7 +3,9 @@
 //! and the power the targets would need.
 
 use super::{power_to_reach, spec::value_text, target_score, DesignResult, DesignSpec, Limit};
-use super::{Candidate, RoadVerification};
+use super::{Candidate, Evaluator, Journal, RoadVerification};
+use crate::error::Result;
+use crate::Progress;
 use serde::Serialize;
 
 /// One design of the Pareto front.
@@ -169,4 +171,49 @@ pub fn verify_seeds(spec: &DesignSpec, quick: bool) -> Vec<u64> {
     } else {
         spec.verify_seeds.clone()
     }
+}
+
+/// A study's search and its chosen design on the fresh seeds.
+#[derive(Clone, Debug)]
+pub struct Studied {
+    /// The search.
+    pub result: DesignResult,
+    /// The chosen design over the fresh seeds (`None` without a feasible candidate, or when
+    /// not asked for).
+    pub verification: Option<Vec<RoadVerification>>,
+}
+
+/// A design study (without a scan) as every front end runs it: the search of `evaluations`
+/// candidates, each generation evaluated by `evaluator` (this machine's cores when `None`),
+/// then, with `verify`, the chosen design rerun on the fresh seeds ([`verify_seeds`]: the first
+/// 10 with `quick`). `searched` is given the search's result before the verification runs (the
+/// CLI times the search with it).
+#[allow(clippy::too_many_arguments)]
+pub fn search_and_verify(
+    spec: &DesignSpec,
+    evaluations: usize,
+    quick: bool,
+    verify: bool,
+    journal: &mut dyn Journal,
+    progress: &dyn Progress,
+    evaluator: Option<&mut dyn Evaluator>,
+    searched: &mut dyn FnMut(&DesignResult),
+) -> Result<Studied> {
+    let result = match evaluator {
+        Some(e) => super::run_with(spec, evaluations, journal, progress, e)?,
+        None => super::run(spec, evaluations, journal, progress)?,
+    };
+    searched(&result);
+    let verification = match (verify, result.best) {
+        (true, Some(b)) => Some(super::verify(
+            spec,
+            &result.candidates[b].values,
+            &verify_seeds(spec, quick),
+        )?),
+        _ => None,
+    };
+    Ok(Studied {
+        result,
+        verification,
+    })
 }
