@@ -188,7 +188,7 @@ fn killed_then_resumed_equals_uninterrupted() {
 
 #[test]
 fn bad_study_files_name_the_key_and_write_nothing() {
-    let cases: [(&str, &str, &str); 9] = [
+    let cases = [
         ("name = \"tiny\"", "name = \"tiny\"\nnmae = 1", "study.nmae"),
         (
             "min = \"10 mm\", max = \"20 mm\"",
@@ -226,6 +226,16 @@ fn bad_study_files_name_the_key_and_write_nothing() {
             "controller.sky_damping",
         ),
         ("seeds = 2", "seeds = 0", "road[0].seeds"),
+        (
+            "seeds = 2",
+            "seeds = 10001",
+            "road[0].seeds: must be 1 to 10000",
+        ),
+        (
+            "verify_seeds = 3",
+            "verify_seeds = 100000000000",
+            "study.verify_seeds: must be 1 to 10000",
+        ),
     ];
     common::refused_edits(STUDY, &cases);
 }

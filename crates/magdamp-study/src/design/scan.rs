@@ -303,7 +303,8 @@ impl ScanSpec {
         }
 
         // The selection seeds must be fresh: neither a search seed nor a verification seed.
-        let selection_seeds = crate::ensemble::consecutive(first_selection, n_selection);
+        let selection_seeds =
+            crate::compare::seeds_from(first_selection, n_selection, "scan.selection_seeds")?;
         let used: BTreeSet<u64> = levels
             .iter()
             .flat_map(|l| l.spec.roads.iter().flat_map(|r| r.seeds.iter().copied()))

@@ -280,6 +280,9 @@ impl DesignSpec {
         let verify_first = study.count("verify_first_seed")?.unwrap_or(1001);
         study.finish("a design study's [study]")?;
 
+        let verify_seeds =
+            crate::compare::seeds_from(verify_first, verify_n, "study.verify_seeds")?;
+
         // Roads.
         let mut roads = Vec::new();
         match top.get("road") {
@@ -319,7 +322,7 @@ impl DesignSpec {
                     roads.push(RoadCase {
                         name,
                         table,
-                        seeds: crate::ensemble::consecutive(first, n),
+                        seeds: crate::compare::seeds_from(first, n, &format!("{key}.seeds"))?,
                     });
                 }
                 root.raw("road");
@@ -539,7 +542,7 @@ impl DesignSpec {
                 population,
                 seed,
             },
-            verify_seeds: crate::ensemble::consecutive(verify_first, verify_n),
+            verify_seeds,
             winding,
         };
         spec.check_keys()?;
