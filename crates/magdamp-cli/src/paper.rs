@@ -2,10 +2,7 @@
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use magdamp_core::analysis::{default_segment, welch};
 use magdamp_report::paper::{self, PaperSettings, Progress};
-use magdamp_scenario::BadInput;
-use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
@@ -60,7 +57,7 @@ pub fn paper(out: &Path, quick: bool, seeds: Option<u64>) -> Result<()> {
 }
 
 /// Writes `f_hz,psd` rows of the Welch PSD of `column` of `csv_path` (sampled by its `t_s`
-/// column) to `out`.
+/// column; checked and computed by the study library's `psd`) to `out`.
 pub fn psd(csv_path: &Path, column: &str, segment: Option<usize>, out: &Path) -> Result<()> {
     use magdamp_scenario::output::{read_columns, Column};
     let what = csv_path.display().to_string();
@@ -83,55 +80,16 @@ pub fn psd(csv_path: &Path, column: &str, segment: Option<usize>, out: &Path) ->
         cols.next().unwrap_or_default(),
         cols.next().unwrap_or_default(),
     );
-    if x.len() < 4 {
-        return Err(
-            BadInput::new(what, format!("{} rows; the PSD needs at least 4", x.len())).into(),
-        );
-    }
-    let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-    if !(dt > 0.0) {
-        return Err(BadInput::new(what, "column t_s must increase").into());
-    }
-    if let Some(k) = t
-        .windows(2)
-        .position(|w| ((w[1] - w[0]) - dt).abs() > 1e-6 * dt)
-    {
-        return Err(BadInput::new(
-            what,
-            format!(
-                "column t_s is not uniformly sampled (line {}: step {} s, mean {dt} s)",
-                k + 3,
-                t[k + 1] - t[k]
-            ),
-        )
-        .into());
-    }
-    let segment = segment.unwrap_or_else(|| default_segment(x.len()));
-    let p = welch(&x, 1.0 / dt, segment)
-        .map_err(|e| BadInput::new(format!("--segment {segment}"), e.to_string()))?;
-    if let Some(bin) = p.density.iter().position(|d| !d.is_finite()) {
-        return Err(BadInput::new(
-            what,
-            format!(
-                "the PSD of column {column} is not finite from {:e} Hz on: its values are too large to square (largest magnitude {:e})",
-                p.frequencies[bin],
-                x.iter().fold(0.0f64, |m, v| m.max(v.abs()))
-            ),
-        )
-        .into());
-    }
-    let mut text = String::from("f_hz,psd\n");
-    for (fr, d) in p.frequencies.iter().zip(&p.density) {
-        let _ = writeln!(text, "{fr:e},{d:e}");
-    }
+    let p = magdamp_study::psd::signal_psd(&t, &x, segment, &what, column)?;
     // Through a partial file renamed into place; a missing folder is created.
-    magdamp_scenario::output::write_text(out, &text)
+    magdamp_scenario::output::write_text(out, &p.csv())
         .with_context(|| format!("cannot write {}", out.display()))?;
     println!(
-        "{column}: {} samples at {:.6} Hz, segment {segment} -> {} bins in {}",
+        "{column}: {} samples at {:.6} Hz, segment {} -> {} bins in {}",
         x.len(),
-        1.0 / dt,
-        p.frequencies.len(),
+        p.rate_hz,
+        p.segment,
+        p.psd.frequencies.len(),
         out.display()
     );
     Ok(())

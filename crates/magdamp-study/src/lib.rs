@@ -27,6 +27,7 @@ mod error;
 pub mod linear;
 pub mod linear_loop;
 pub mod metric;
+pub mod psd;
 pub mod tune;
 
 pub use error::{chain, Result, StudyError};
