@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use argmin::core::observers::Observe;
 use argmin::core::{State, KV};
 use magdamp_scenario::{output, ScenarioError};
-use magdamp_study::tune::{self, TuneSettings, TuneState, Tuned};
+use magdamp_study::tune::{self, TuneState, Tuned};
 use std::path::{Path, PathBuf};
 
 /// What `tune` minimises.
@@ -93,10 +93,6 @@ impl Observe<TuneState> for Spinner {
     }
 }
 
-pub(crate) fn quantity(text: &str, dim: magdamp_units::Dimension, flag: &str) -> Result<f64> {
-    Ok(tune::positive_quantity(text, dim, flag)?)
-}
-
 fn outputs(dir: &Path) -> Vec<PathBuf> {
     ["history.csv", "tune.json", "tuned.toml"]
         .iter()
@@ -110,37 +106,34 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     output::clear(&files)?;
     let source = args.overrides.source(&args.scenario)?;
     let scenario = crate::scenario_args::read(&source)?;
-    let mut gains = tune::tunable_gains(&scenario)?;
-    for s in &args.start {
-        let (name, value) = s.split_once('=').ok_or_else(|| ScenarioError::BadValue {
-            key: "--start".into(),
-            reason: format!("\"{s}\" is not NAME=VALUE"),
-        })?;
-        let v: f64 = value.trim().parse().map_err(|_| ScenarioError::BadValue {
-            key: "--start".into(),
-            reason: format!("\"{value}\" is not a finite number"),
-        })?;
-        tune::set_start(&mut gains, name.trim(), v)?;
-    }
-    tune::check_starts(&gains)?;
-    let limits = (
-        args.max_deflection
-            .as_deref()
-            .map(|t| quantity(t, magdamp_units::Dimension::LENGTH, "--max-deflection"))
-            .transpose()?,
-        args.max_tire_load
-            .as_deref()
-            .map(|t| quantity(t, magdamp_units::Dimension::FORCE, "--max-tire-load"))
-            .transpose()?,
-    );
+    let starts = args
+        .start
+        .iter()
+        .map(|s| -> magdamp_study::Result<(String, f64)> {
+            let (name, value) = s.split_once('=').ok_or_else(|| ScenarioError::BadValue {
+                key: "--start".into(),
+                reason: format!("\"{s}\" is not NAME=VALUE"),
+            })?;
+            let v: f64 = value.trim().parse().map_err(|_| ScenarioError::BadValue {
+                key: "--start".into(),
+                reason: format!("\"{value}\" is not a finite number"),
+            })?;
+            Ok((name.trim().to_string(), v))
+        });
     let objective = tune::Objective::from(args.objective);
-    let settings = TuneSettings {
+    let request = tune::TuneRequest {
         objective,
-        seeds: magdamp_study::compare::seeds_from(scenario.simulation.seed, args.seeds, "--seeds")?,
-        max_deflection_rms: limits.0,
-        max_tire_load_rms: limits.1,
-        max_iterations: args.iterations,
+        seeds: args.seeds,
+        iterations: args.iterations,
+        max_deflection: args.max_deflection.as_deref(),
+        max_tire_load: args.max_tire_load.as_deref(),
     };
+    let keys = tune::TuneKeys {
+        seeds: "--seeds",
+        max_deflection: "--max-deflection",
+        max_tire_load: "--max-tire-load",
+    };
+    let (gains, settings) = tune::prepare(&scenario, &request, starts, &keys)?;
     let text = source.resolved_text()?;
     let outcome = tune::tune(
         &scenario,

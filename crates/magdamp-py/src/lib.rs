@@ -609,7 +609,6 @@ fn tune(
     seed: Option<u64>,
 ) -> PyResult<(String, String, String)> {
     use magdamp_study::tune::{self, Objective};
-    use magdamp_units::Dimension;
     let source = source_from(scenario, base_dir, &set, seed)?;
     let sc = read_source(py, &source)?;
     let objective = Objective::from_key(objective).ok_or_else(|| {
@@ -622,29 +621,29 @@ fn tune(
             keys.join(", ")
         ))
     })?;
-    let mut gains = tune::tunable_gains(&sc).map_err(study_err)?;
-    for (name, v) in &start {
-        if !v.is_finite() {
-            return Err(ScenarioError::new_err(format!(
-                "start: {name} = {v} is not a finite number"
-            )));
+    let starts = start.iter().map(|(name, v)| {
+        if v.is_finite() {
+            Ok((name.clone(), *v))
+        } else {
+            Err(magdamp_study::StudyError::bad(
+                "start",
+                format!("{name} = {v} is not a finite number"),
+            ))
         }
-        tune::set_start(&mut gains, name, *v).map_err(study_err)?;
-    }
-    tune::check_starts(&gains).map_err(study_err)?;
-    let limit = |text: Option<&str>, dim, key| {
-        text.map(|t| tune::positive_quantity(t, dim, key))
-            .transpose()
-            .map_err(study_err)
-    };
-    let settings = tune::TuneSettings {
+    });
+    let request = tune::TuneRequest {
         objective,
-        seeds: magdamp_study::compare::seeds_from(sc.simulation.seed, seeds, "seeds")
-            .map_err(study_err)?,
-        max_deflection_rms: limit(max_deflection, Dimension::LENGTH, "max_deflection")?,
-        max_tire_load_rms: limit(max_tire_load, Dimension::FORCE, "max_tire_load")?,
-        max_iterations: iterations,
+        seeds,
+        iterations,
+        max_deflection,
+        max_tire_load,
     };
+    let keys = tune::TuneKeys {
+        seeds: "seeds",
+        max_deflection: "max_deflection",
+        max_tire_load: "max_tire_load",
+    };
+    let (gains, settings) = tune::prepare(&sc, &request, starts, &keys).map_err(study_err)?;
     let text = source.resolved_text().map_err(|e| to_py(e.into()))?;
     let base_dir = &source.base_dir;
     py.detach(|| {

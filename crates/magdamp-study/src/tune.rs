@@ -908,6 +908,71 @@ pub fn tuned_note(scenario: &str, objective: Objective, seeds: &[u64]) -> String
     )
 }
 
+/// What a front end asks `tune` for, as given: the limits as quantities with their units.
+#[derive(Clone, Copy, Debug)]
+pub struct TuneRequest<'a> {
+    /// What to minimise.
+    pub objective: Objective,
+    /// How many road seeds, from the scenario's seed on.
+    pub seeds: u64,
+    /// Nelder–Mead iterations at most.
+    pub iterations: u64,
+    /// Upper limit of the mean RMS deflection (`"8 mm"`; a bare number is SI).
+    pub max_deflection: Option<&'a str>,
+    /// Upper limit of the mean RMS dynamic tyre load (`"1 kN"`).
+    pub max_tire_load: Option<&'a str>,
+}
+
+/// How a front end names the settings of a [`TuneRequest`] in its errors (`--seeds`, or
+/// `seeds` for a keyword argument).
+#[derive(Clone, Copy, Debug)]
+pub struct TuneKeys<'a> {
+    /// The number of seeds.
+    pub seeds: &'a str,
+    /// The deflection limit.
+    pub max_deflection: &'a str,
+    /// The tyre-load limit.
+    pub max_tire_load: &'a str,
+}
+
+/// The gains of `scenario`'s controller to tune, each started from `starts` (gain name and SI
+/// value, in order; an error among them is passed on as it comes) or from the scenario, and the
+/// settings of `request`: every front end's preparation of [`tune`]. Bad input, named by
+/// `keys`, for a gain the controller does not tune, a log-scale gain that does not start
+/// positive, a limit in the wrong unit or not positive, or a seed count [`seeds_from`] refuses.
+///
+/// [`seeds_from`]: crate::compare::seeds_from
+pub fn prepare(
+    scenario: &Scenario,
+    request: &TuneRequest,
+    starts: impl IntoIterator<Item = Result<(String, f64)>>,
+    keys: &TuneKeys,
+) -> Result<(Vec<Gain>, TuneSettings)> {
+    use magdamp_units::Dimension;
+    let mut gains = tunable_gains(scenario)?;
+    for start in starts {
+        let (name, value) = start?;
+        set_start(&mut gains, &name, value)?;
+    }
+    check_starts(&gains)?;
+    let limit =
+        |text: Option<&str>, dim, key| text.map(|t| positive_quantity(t, dim, key)).transpose();
+    let max_deflection_rms = limit(
+        request.max_deflection,
+        Dimension::LENGTH,
+        keys.max_deflection,
+    )?;
+    let max_tire_load_rms = limit(request.max_tire_load, Dimension::FORCE, keys.max_tire_load)?;
+    let settings = TuneSettings {
+        objective: request.objective,
+        seeds: crate::compare::seeds_from(scenario.simulation.seed, request.seeds, keys.seeds)?,
+        max_deflection_rms,
+        max_tire_load_rms,
+        max_iterations: request.iterations,
+    };
+    Ok((gains, settings))
+}
+
 /// A positive limit written with its unit (`"8 mm"`, `"1 kN"`; a bare number is SI) for `key`
 /// (the flag or argument), of dimension `dim`.
 pub fn positive_quantity(text: &str, dim: magdamp_units::Dimension, key: &str) -> Result<f64> {
