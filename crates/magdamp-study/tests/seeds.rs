@@ -70,23 +70,13 @@ fn a_study_file_takes_first_seeds_up_to_the_largest_toml_integer() {
 
 #[test]
 fn a_seed_count_no_study_could_run_is_refused_naming_the_key() {
-    let cases = [
-        (
-            "seeds = 2",
-            "seeds = 10001",
-            "road[0].seeds: must be 1 to 10000",
-        ),
-        (
-            "verify_seeds = 3",
-            "verify_seeds = 100000000000",
-            "study.verify_seeds: must be 1 to 10000",
-        ),
-        (
-            "verify_seeds = 3",
-            "verify_seeds = 0",
-            "study.verify_seeds: must be 1 to 10000",
-        ),
-    ];
+    // (A road's `seeds` above 10 000 and a huge `verify_seeds` are refused through the
+    // binary, nothing written: the CLI's tests/design.rs.)
+    let cases = [(
+        "verify_seeds = 3",
+        "verify_seeds = 0",
+        "study.verify_seeds: must be 1 to 10000",
+    )];
     for (from, to, message) in cases {
         let e = spec(&STUDY.replace(from, to)).unwrap_err();
         assert!(e.is_bad_input(), "{to}");
