@@ -415,19 +415,20 @@ fn bad_scans_name_the_key_and_write_nothing() {
 }
 
 #[test]
-fn the_shipped_power_scan_reads() {
-    // Every level of the shipped scan is a valid study (checked before anything runs): a run
+fn the_shipped_scans_read() {
+    // Every level of each shipped scan is a valid study (checked before anything runs): a run
     // with an unknown flag value stops at the check, and `--evaluations 0` is refused after it.
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
-    let dir = TempDir::new().unwrap();
-    let out = dir.path().join("out");
-    let a = run_scan(
-        &root.join("paper_targets_power.toml"),
-        &out,
-        &["--evaluations", "0"],
-    )
-    .code(2);
-    let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
-    assert!(err.contains("--evaluations"), "{err}");
-    assert!(!out.exists());
+    for file in [
+        "paper_targets_power.toml",
+        "paper_targets_envelope.toml",
+        "paper_targets_force.toml",
+    ] {
+        let dir = TempDir::new().unwrap();
+        let out = dir.path().join("out");
+        let a = run_scan(&root.join(file), &out, &["--evaluations", "0"]).code(2);
+        let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
+        assert!(err.contains("--evaluations"), "{file}: {err}");
+        assert!(!out.exists(), "{file}");
+    }
 }

@@ -60,6 +60,8 @@ pub const PASSIVE: RGBColor = RGBColor(90, 90, 90);
 pub const SEMI_ACTIVE: RGBColor = RGBColor(214, 39, 40);
 /// A reference curve (the paper's form, a standard's line).
 pub const REFERENCE: RGBColor = RGBColor(31, 119, 180);
+/// A target or limit drawn across a figure.
+pub const TARGET: RGBColor = RGBColor(0, 0, 0);
 /// Further series, in order.
 pub const PALETTE: [RGBColor; 6] = [
     RGBColor(31, 119, 180),

@@ -16,7 +16,7 @@ const EXPECTED: [(&str, usize); 11] = [
     ("fig_headline_claims", 14),
     ("fig_comfort_iso2631", 5),
     ("fig_design_map", 2),
-    ("fig_design_targets", 6),
+    ("fig_design_targets", 12),
 ];
 
 const TABLES: [&str; 14] = [

@@ -1,14 +1,16 @@
 //! The paper's open question: the design `magdamp design scenarios/paper_targets.toml` chose
-//! inside 24 V / 8 W, and the design the power scan `scenarios/paper_targets_power.toml` chose at
-//! 32 W, re-verified here on fresh road seeds against their passive twins on both roads.
+//! inside 24 V / 8 W, the designs the scans `scenarios/paper_targets_power.toml` (coil power) and
+//! `scenarios/paper_targets_envelope.toml` (supply, damper, stroke, power) chose at their most
+//! generous levels, and the ideal force actuator `scenarios/paper_targets_force.toml` found to be
+//! the weakest that reaches the targets, re-verified here on fresh road seeds against their
+//! passive twins on both roads.
 //!
 //! The searches are not rerun (they take minutes); the chosen designs are stored as
-//! `scenarios/paper_targets_design.toml` / `scenarios/paper_targets_power_design.toml` (paper
-//! road) and `…_iso_c.toml` (ISO 8608 class C), the scenario files `magdamp design` exported, and
-//! every number below is measured by this report.
+//! `scenarios/paper_targets_*design.toml` (paper road) and `…_iso_c.toml` (ISO 8608 class C), the
+//! scenario files `magdamp design` exported, and every number below is measured by this report.
 
 use super::{Cell, Context, ReportError, Study, Table};
-use crate::plot::{Axis, Figure, Legend, Panel, Series, PALETTE, REFERENCE};
+use crate::plot::{Axis, Figure, Legend, Panel, Series, PALETTE, TARGET};
 use magdamp_study::compare::compare_over_seeds;
 use magdamp_study::{ensemble, Metric};
 use std::path::Path;
@@ -17,19 +19,23 @@ use std::path::Path;
 struct Stored {
     /// The study file that chose it.
     study: &'static str,
-    /// What it is, for the figure's legend.
+    /// What it is, for the figure's legend and the table.
     what: &'static str,
+    /// How the study chose it, for the findings.
+    why: &'static str,
     /// (road name, scenario TOML) on each of the study's roads.
     roads: [(&'static str, &'static str); 2],
 }
 
-/// The design `scenarios/paper_targets.toml` chose inside 24 V / 8 W, and the design the power
-/// scan `scenarios/paper_targets_power.toml` chose at its most generous level, 32 W (its
-/// `level_03/chosen*.toml`): no level of the scan reached the targets on its fresh seeds.
-const DESIGNS: [Stored; 2] = [
+/// The stored designs, from the paper's limits to the ideal actuator that reaches the targets.
+const DESIGNS: [Stored; 4] = [
     Stored {
         study: "scenarios/paper_targets.toml",
         what: "8 W design",
+        why: "searched the damper hardware (coil turns and resistance, static gap, magnet core \
+              and pole areas and thickness, spring, damper) and the controller (kind and gains) \
+              inside 24 V, 8 W mean and peak coil power, the driver's 10 A, a 60 K winding rise, \
+              a 20 % static stability margin, 25 mm stroke and tyre contact",
         roads: [
             (
                 "paper",
@@ -44,6 +50,10 @@ const DESIGNS: [Stored; 2] = [
     Stored {
         study: "scenarios/paper_targets_power.toml",
         what: "32 W power-scan design",
+        why: "scanned a coil you can wind (a winding window, a standard wire, a magnet grade) \
+              over coil power ratings of 8, 16 and 32 W at 24 V, the cooling scaled with the \
+              power so that the winding stays inside 60 K; no level reached the targets, and \
+              this is the design it chose at 32 W",
         roads: [
             (
                 "paper",
@@ -55,7 +65,51 @@ const DESIGNS: [Stored; 2] = [
             ),
         ],
     },
+    Stored {
+        study: "scenarios/paper_targets_envelope.toml",
+        what: "envelope-scan design",
+        why: "widened, level by level, the limits the wound designs hit: a 36 V supply, a \
+              damper down to 0.3 N/(mm/s), 40 mm of stroke, 32 W, a 48 V supply; no level \
+              reached the targets, and every level from the second on chose this 36 V, 8 W \
+              design as its best on the selection seeds",
+        roads: [
+            (
+                "paper",
+                include_str!("../../../../scenarios/paper_targets_envelope_design.toml"),
+            ),
+            (
+                "iso_c",
+                include_str!("../../../../scenarios/paper_targets_envelope_design_iso_c.toml"),
+            ),
+        ],
+    },
+    Stored {
+        study: "scenarios/paper_targets_force.toml",
+        what: FORCE_WHAT,
+        why: FORCE_WHY,
+        roads: [
+            (
+                "paper",
+                include_str!("../../../../scenarios/paper_targets_force_design.toml"),
+            ),
+            (
+                "iso_c",
+                include_str!("../../../../scenarios/paper_targets_force_design_iso_c.toml"),
+            ),
+        ],
+    },
 ];
+
+/// The ideal force actuator stored: the weakest level of `scenarios/paper_targets_force.toml`
+/// whose design clears both targets on the scan's fresh seeds.
+const FORCE_WHAT: &str = "ideal 50 N actuator";
+const FORCE_WHY: &str = "replaced the electromagnet by an ideal force actuator (the commanded \
+    force, clamped to ±driver.max_force, acts at once: no magnet, no coil, no power limit) and \
+    scanned its limit over 25, 50, 75, 100, 150 and 200 N; from 50 N on, the chosen designs clear \
+    both targets on both roads with the whole interval on the scan's fresh seeds, but in the worst \
+    of those runs their deflection peaks just past the 25 mm stroke (26.7 mm at 50 N, 25.4 mm from \
+    75 N on), so by the scan's rule no level reaches the targets; at 25 N the ISO C displacement \
+    target is missed. This is the design it chose at 50 N";
 
 /// First fresh seed: the search ran on seeds 1 and 2.
 const FIRST_SEED: u64 = 1001;
@@ -64,7 +118,7 @@ pub(crate) fn design_targets(ctx: &Context) -> Result<Study, ReportError> {
     let seeds = ensemble::consecutive(FIRST_SEED, ctx.settings.seeds);
     let targets = [(Metric::BodyDispRms, 20.0), (Metric::BodyAccRms, 10.0)];
     let mut rows = Vec::new();
-    let mut series = Vec::new();
+    let mut series: [Vec<Series>; 2] = [Vec::new(), Vec::new()];
     let mut sentences = Vec::new();
     let mut headline = Vec::new();
     let mut names = Vec::new();
@@ -154,8 +208,8 @@ pub(crate) fn design_targets(ctx: &Context) -> Result<Study, ReportError> {
                     vp.ci95_low,
                     vp.ci95_high
                 ));
-                let slot = (2 * d + k) as f64;
-                points.push((j as f64 - 0.21 + 0.14 * slot, s.mean));
+                let slot = d as f64 - (DESIGNS.len() - 1) as f64 / 2.0;
+                points.push((j as f64 + 0.18 * slot, s.mean));
                 bars.push((s.ci95_low, s.ci95_high));
                 lines.push(format!(
                     "{road}: {} {:.2} % (95 % CI {:.2} … {:.2} %)",
@@ -165,20 +219,24 @@ pub(crate) fn design_targets(ctx: &Context) -> Result<Study, ReportError> {
                     s.ci95_high
                 ));
             }
-            series.push(Series::error_bars(
-                format!("{}, road {road} (mean coil loss {power:.2} W)", stored.what),
-                PALETTE[(2 * d + k) % PALETTE.len()],
+            series[k].push(Series::error_bars(
+                if power == 0.0 {
+                    format!("{} (no coil)", stored.what)
+                } else {
+                    format!("{} (mean coil loss {power:.2} W)", stored.what)
+                },
+                PALETTE[d % PALETTE.len()],
                 points,
                 bars,
             ));
         }
         sentences.push(format!(
-            "The {} (`{design_name}`, chosen by `magdamp design {}`), rerun here on fresh seeds: \
+            "`magdamp design {}` {}. Its design (`{design_name}`), rerun here on fresh seeds: \
              {}. The targets (20 % and 10 % on both roads, with the whole 95 % interval above \
              them) are {} by it. Against the paper's passive car (its 10 N/(mm/s) damper) the \
              same runs give: {}.",
-            stored.what,
             stored.study,
+            stored.why,
             lines.join("; "),
             if reached { "reached" } else { "not reached" },
             vs_paper_lines.join("; ")
@@ -186,18 +244,35 @@ pub(crate) fn design_targets(ctx: &Context) -> Result<Study, ReportError> {
         headline.push(format!("{}: {}", stored.what, lines.join("; ")));
         names.push(format!("`{design_name}` ({})", stored.study));
     }
-    series.push(
-        Series::line(
-            "targets: 20 % and 10 %",
-            REFERENCE,
-            vec![(-0.35, 20.0), (0.35, 20.0)],
-        )
-        .styled(crate::plot::Style::Dashed),
-    );
-    series.push(
-        Series::line("", REFERENCE, vec![(0.65, 10.0), (1.35, 10.0)])
-            .styled(crate::plot::Style::Dashed),
-    );
+    let panels = series
+        .into_iter()
+        .zip(["the paper's road", "ISO 8608 class C at 10 m/s"])
+        .map(|(mut series, title)| {
+            series.push(
+                Series::line(
+                    "targets: 20 % and 10 %",
+                    TARGET,
+                    vec![(-0.4, 20.0), (0.4, 20.0)],
+                )
+                .styled(crate::plot::Style::Dashed),
+            );
+            series.push(
+                Series::line("", TARGET, vec![(0.6, 10.0), (1.4, 10.0)])
+                    .styled(crate::plot::Style::Dashed),
+            );
+            Panel::new(
+                title,
+                Axis::categories(
+                    "objective",
+                    ["body displacement RMS", "body acceleration RMS"],
+                )
+                .range(-0.5, 1.5),
+                Axis::linear("reduction against passive (%), mean and 95 % CI"),
+                series,
+            )
+            .legend(Legend::Outside)
+        })
+        .collect();
     let figure = Figure::panels(
         "fig_design_targets",
         format!(
@@ -205,35 +280,29 @@ pub(crate) fn design_targets(ctx: &Context) -> Result<Study, ReportError> {
             seeds.len()
         ),
         1,
-        vec![Panel::new(
-            "reduction of each objective, mean and 95 % CI",
-            Axis::categories(
-                "objective",
-                ["body displacement RMS", "body acceleration RMS"],
-            )
-            .range(-0.5, 1.5),
-            Axis::linear("reduction against passive (%)"),
-            series,
-        )
-        .legend(Legend::Outside)],
+        panels,
     );
     Ok(Study {
         id: "design_targets",
         // The Conclusions' hook: this study's headline joins them when it is written.
         conclusion: None,
         title: "What damper would reach the paper's targets".into(),
-        answers: "the paper's open question: 20 % displacement and 10 % acceleration inside 24 V / 8 W".into(),
+        answers:
+            "the paper's open question: 20 % displacement and 10 % acceleration inside 24 V / 8 W"
+                .into(),
         figures: vec![figure],
         tables: vec![Table {
             id: "table_design_targets".into(),
             caption: format!(
-                "The design chosen by `magdamp design scenarios/paper_targets.toml` inside 24 V / \
-                 8 W, and the design the power scan `magdamp design \
-                 scenarios/paper_targets_power.toml` chose at 32 W (no level reached the \
-                 targets), on fresh seeds \
-                 {FIRST_SEED}…{}: reduction against the passive twin of the same hardware (and, \
-                 second rows, against the paper's passive car), mean and 95 % CI (Student's t), \
-                 the paper's target, and the mean coil loss",
+                "The designs chosen by {}, on fresh seeds {FIRST_SEED}…{}: reduction against the \
+                 passive twin of the same hardware (and, second rows, against the paper's passive \
+                 car), mean and 95 % CI (Student's t), the paper's target, and the mean coil loss \
+                 (0 for the ideal force actuator, which has no coil)",
+                DESIGNS
+                    .iter()
+                    .map(|d| format!("`magdamp design {}` ({})", d.study, d.what))
+                    .collect::<Vec<_>>()
+                    .join(", "),
                 FIRST_SEED + seeds.len() as u64 - 1
             ),
             header: vec![
@@ -249,26 +318,18 @@ pub(crate) fn design_targets(ctx: &Context) -> Result<Study, ReportError> {
             rows,
         }],
         findings: format!(
-            "`magdamp design scenarios/paper_targets.toml` searched the damper hardware (coil turns \
-             and resistance, static gap, magnet core and pole areas and thickness, spring, damper) \
-             and the controller (kind and gains) inside 24 V, 8 W mean and peak coil power, the \
-             driver's 10 A, a 60 K winding rise, a 20 % static stability margin, 25 mm stroke and \
-             tyre contact, on the paper's road and on ISO 8608 class C. The power scan \
-             `magdamp design scenarios/paper_targets_power.toml` asks the same question with a \
-             coil you can wind (a winding window, a standard wire, a magnet grade) at coil power \
-             ratings of 8, 12, 16, 24 and 32 W, the cooling scaled with the power so that the \
-             winding stays inside 60 K; no level's design reached the targets on the scan's fresh \
-             seeds, and its stored design is the one chosen at 32 W. {} The reductions are against the passive twin \
-             of the same hardware (the design's own, lighter damper with the coil off). See \
-             docs/design.md for the searches, the scan and the envelopes.",
+            "Each study searched the hardware and the controller (kind and gains) on the paper's \
+             road and on ISO 8608 class C, with the same stroke, tyre-contact and static \
+             stability limits and the targets 20 % and 10 %. {} The reductions are against the \
+             passive twin of the same hardware (the design's own damper and spring with the \
+             actuator off). See docs/design.md for the searches, the scans and the envelopes.",
             sentences.join(" ")
         ),
         parameters: format!(
-            "the stored designs {} (scenarios/paper_targets_design*.toml, \
-             scenarios/paper_targets_power_design*.toml), their own run length, road seeds \
-             {FIRST_SEED}…{} (neither the searches' seeds 1–2 nor the scan's selection seeds \
-             501–510).",
-            names.join(" and "),
+            "the stored designs {} (scenarios/paper_targets_*design*.toml), their own run length, \
+             road seeds {FIRST_SEED}…{} (neither the searches' seeds 1–2 nor the scans' selection \
+             seeds 501–520).",
+            names.join(", "),
             FIRST_SEED + seeds.len() as u64 - 1
         ),
         headline: headline.join(" | "),
