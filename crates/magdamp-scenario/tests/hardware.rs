@@ -232,26 +232,12 @@ fn show_prints_the_resolved_values_and_reads_back() {
         shown.contains(&format!("steady {:.3} A", hot.current)),
         "{shown}"
     );
-}
-
-/// The pull `show` prints, against eq. 5 of the model worked by hand from the resolved SI values:
-/// `F = μ0 S (N i + H_c d_m)² / (2 x_e²)`, `x_e = z0 + d_m S / (μ_r S_m)`, at `i = 0` and at the
-/// steady current at the driver's largest voltage, either sign.
-#[test]
-fn show_prints_the_pull_at_the_static_gap() {
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("wound.toml");
-    std::fs::write(&file, GEOMETRY).unwrap();
-    let shown = magdamp_scenario::show(file.to_str().unwrap()).unwrap();
-    let (s, hw) =
-        magdamp_scenario::with_hardware(GEOMETRY.parse().unwrap(), Path::new(".")).unwrap();
-    let (spec, props) = hw.coil.unwrap();
+    // The pull printed, against eq. 5 worked by hand from the resolved SI values:
+    // `F = μ0 S (N i + H_c d_m)² / (2 x_e²)`, `x_e = z0 + d_m S / (μ_r S_m)`, at `i = 0` and at
+    // the steady current at the driver's largest voltage, either sign.
     let qc = &s.quarter_car;
     let m = &qc.magnet;
-    let i = props
-        .at_voltage(qc.driver.max_voltage, &spec.thermal)
-        .current
-        .min(qc.driver.max_current);
+    let i = hot.current.min(qc.driver.max_current);
     let mu0 = 4.0e-7 * std::f64::consts::PI;
     let x_e = m.static_gap + m.thickness * m.core_area / (m.relative_permeability * m.pole_area);
     let pull = |i: f64| {
