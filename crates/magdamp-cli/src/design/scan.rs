@@ -5,9 +5,7 @@
 use super::{cpu_seconds, DesignArgs, FileJournal};
 use anyhow::{Context, Result};
 use magdamp_scenario::output;
-use magdamp_study::design::scan::{
-    self, Binding, FinalEntry, Finalist, Judged, LevelResult, ScanSpec,
-};
+use magdamp_study::design::scan::{self, FinalEntry, LevelResult, ScanSpec};
 use magdamp_study::design::{self, table, Candidate, JournalEntry};
 use magdamp_study::StudyError;
 use serde::Serialize;
@@ -102,50 +100,6 @@ impl magdamp_study::Progress for Bars {
     }
 }
 
-/// What `level.json` and `scan.json` say of a level.
-#[derive(Serialize)]
-struct LevelReport<'a> {
-    level: usize,
-    settings: &'a [(String, String)],
-    evaluations: usize,
-    resumed: usize,
-    feasible: usize,
-    selection_seeds: &'a [u64],
-    finalists: &'a [Finalist],
-    /// Index into `finalists`.
-    chosen: Option<usize>,
-    chosen_file: Option<String>,
-    verification: Option<&'a Judged>,
-    binding: Option<Binding>,
-    reaches: bool,
-}
-
-fn level_report<'a>(scan: &'a ScanSpec, r: &'a LevelResult) -> LevelReport<'a> {
-    let l = &scan.levels[r.level];
-    LevelReport {
-        level: l.number,
-        settings: &l.settings,
-        evaluations: r.search.candidates.len(),
-        resumed: r.search.resumed,
-        feasible: r.search.candidates.iter().filter(|c| c.feasible()).count(),
-        selection_seeds: &scan.selection_seeds,
-        finalists: &r.finalists,
-        chosen: r.chosen,
-        chosen_file: r
-            .chosen
-            .map(|_| format!("level_{:02}/chosen.toml", l.number)),
-        verification: r.verification.as_ref(),
-        binding: binding(scan, r),
-        reaches: r.reaches(),
-    }
-}
-
-fn binding(scan: &ScanSpec, r: &LevelResult) -> Option<Binding> {
-    let f = r.chosen()?;
-    let v = r.verification.as_ref()?;
-    Some(scan::binding(&scan.levels[r.level].spec, &f.values, v))
-}
-
 #[derive(Serialize)]
 struct Speed {
     elapsed_s: f64,
@@ -157,7 +111,7 @@ struct Speed {
 #[derive(Serialize)]
 struct ScanReport<'a> {
     scan: &'a ScanSpec,
-    levels: Vec<LevelReport<'a>>,
+    levels: Vec<scan::LevelReport<'a>>,
     answer: scan::Answer,
     speed: Speed,
 }
@@ -208,7 +162,7 @@ fn write_level(scan: &ScanSpec, out: &Path, r: &LevelResult) -> Result<()> {
             )?;
         }
     }
-    output::write_json(&d.join("level.json"), &level_report(scan, r))?;
+    output::write_json(&d.join("level.json"), &scan::level_report(scan, r))?;
     Ok(())
 }
 
@@ -328,7 +282,10 @@ pub(super) fn run(args: &DesignArgs, text: &str, dir: &Path) -> Result<()> {
         )?;
         let report = ScanReport {
             scan: &scan,
-            levels: results.iter().map(|r| level_report(&scan, r)).collect(),
+            levels: results
+                .iter()
+                .map(|r| scan::level_report(&scan, r))
+                .collect(),
             answer: answer.clone(),
             speed: Speed {
                 elapsed_s: elapsed,

@@ -924,3 +924,56 @@ pub fn answer(scan: &ScanSpec, results: &[LevelResult]) -> Answer {
         text: format!("no level reaches the targets ({targets}) on fresh seeds: {why}"),
     }
 }
+
+/// What `level.json` and `scan.json` say of a level, the same for every front end.
+#[derive(Serialize)]
+pub struct LevelReport<'a> {
+    /// The level's number, from 1.
+    pub level: usize,
+    /// The scanned keys' values at this level.
+    pub settings: &'a [(String, String)],
+    /// Candidates evaluated (with those from the journal).
+    pub evaluations: usize,
+    /// Candidates taken from the journal.
+    pub resumed: usize,
+    /// Feasible candidates.
+    pub feasible: usize,
+    /// The selection seeds.
+    pub selection_seeds: &'a [u64],
+    /// The finalists on the selection seeds.
+    pub finalists: &'a [Finalist],
+    /// Index into `finalists`.
+    pub chosen: Option<usize>,
+    /// The chosen design's scenario file, relative to the scan's folder.
+    pub chosen_file: Option<String>,
+    /// The chosen design on the fresh seeds.
+    pub verification: Option<&'a Judged>,
+    /// What binds the chosen design.
+    pub binding: Option<Binding>,
+    /// Whether the level reaches the targets.
+    pub reaches: bool,
+}
+
+/// The report of level `r` of `scan`.
+pub fn level_report<'a>(scan: &'a ScanSpec, r: &'a LevelResult) -> LevelReport<'a> {
+    let l = &scan.levels[r.level];
+    LevelReport {
+        level: l.number,
+        settings: &l.settings,
+        evaluations: r.search.candidates.len(),
+        resumed: r.search.resumed,
+        feasible: r.search.candidates.iter().filter(|c| c.feasible()).count(),
+        selection_seeds: &scan.selection_seeds,
+        finalists: &r.finalists,
+        chosen: r.chosen,
+        chosen_file: r
+            .chosen
+            .map(|_| format!("level_{:02}/chosen.toml", l.number)),
+        verification: r.verification.as_ref(),
+        binding: r
+            .chosen()
+            .zip(r.verification.as_ref())
+            .map(|(f, v)| binding(&l.spec, &f.values, v)),
+        reaches: r.reaches(),
+    }
+}
