@@ -99,6 +99,8 @@ pub struct Sensors {
     denom: f64,
     keep: f64,
     velocities: bool,
+    /// No noise, no quantisation and no latency on any channel: the readings are the truth.
+    ideal: bool,
 }
 
 impl Sensors {
@@ -110,6 +112,12 @@ impl Sensors {
         let delay = VecDeque::with_capacity(config.latency_ticks + 1);
         let denom = config.velocity_filter + period;
         let keep = config.velocity_filter / denom;
+        // The conditions under which `read` draws nothing and returns its value unchanged.
+        let ideal = !(config.noise > 0.0
+            || config.quantization > 0.0
+            || config.acceleration_noise > 0.0
+            || config.acceleration_quantization > 0.0)
+            && config.latency_ticks == 0;
         Sensors {
             config,
             rng,
@@ -118,6 +126,7 @@ impl Sensors {
             denom,
             keep,
             velocities: true,
+            ideal,
         }
     }
 
@@ -141,7 +150,19 @@ impl Sensors {
     }
 
     /// Samples the true quantities at one control tick.
+    #[inline]
     pub fn measure(&mut self, truth: &Truth) -> Measurement {
+        if self.ideal {
+            return self.finish(
+                truth.time,
+                [
+                    truth.body_disp,
+                    truth.wheel_disp,
+                    truth.road,
+                    truth.body_acc,
+                ],
+            );
+        }
         let (n, q) = (self.config.noise, self.config.quantization);
         let (na, qa) = (
             self.config.acceleration_noise,
@@ -164,6 +185,14 @@ impl Sensors {
             self.delay.push_back(sample);
             self.delay.pop_front().unwrap_or(sample)
         };
+        self.finish(truth.time, [body_disp, wheel_disp, road, body_acc])
+    }
+
+    /// The measurement of the (noisy, quantised, delayed) readings of one tick: the deflection
+    /// and the filtered-difference velocities.
+    #[inline]
+    fn finish(&mut self, time: f64, readings: [f64; 4]) -> Measurement {
+        let [body_disp, wheel_disp, road, body_acc] = readings;
         let deflection = body_disp - wheel_disp;
 
         let (body_vel, deflection_rate) = match self.previous {
@@ -177,7 +206,7 @@ impl Sensors {
             _ => (0.0, 0.0),
         };
         let m = Measurement {
-            time: truth.time,
+            time,
             body_disp,
             wheel_disp,
             road,

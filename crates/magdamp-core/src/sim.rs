@@ -1,7 +1,7 @@
 //! The simulation loop (MODEL.md §9, §13): fixed-step RK4, zero-order hold of the command at each
 //! control tick, recording at each output step through an [`Observer`].
 
-use crate::control::{Controller, ControllerSpec, Measured};
+use crate::control::{Controller, ControllerSpec, Measured, PidController};
 use crate::error::{positive, whole_multiple, ModelError, Result, MAX_STEPS};
 use crate::metrics::{MetricsAccumulator, Summary};
 use crate::quarter_car::{Plant, QuarterCar, State};
@@ -305,12 +305,47 @@ impl Observer for TimeSeries {
     }
 }
 
+/// The controller of a run: a PID held by value, so that its update is inlined into the
+/// control tick; any other kind behind [`Controller`].
+enum Law {
+    Pid(PidController),
+    Other(Box<dyn Controller + Send>),
+}
+
+impl Law {
+    /// What [`ControllerSpec::build_for`] builds, with the same checks in the same order.
+    fn new(spec: &ControllerSpec, period: f64, qc: &QuarterCar) -> Result<Law> {
+        match spec {
+            ControllerSpec::Pid(p) => {
+                positive("controller.period", period)?;
+                spec.validate()?;
+                let range = qc.driver.command_range(&qc.coil);
+                Ok(Law::Pid(PidController::new(p.clone(), period, range)?))
+            }
+            _ => Ok(Law::Other(spec.build_for(period, qc)?)),
+        }
+    }
+
+    /// The command for this tick and the force the law asked for (0 for laws that command the
+    /// driver directly).
+    #[inline]
+    fn update(&mut self, m: &Measurement) -> (f64, f64) {
+        match self {
+            Law::Pid(c) => (c.update(m), 0.0),
+            Law::Other(c) => {
+                let command = c.update(m);
+                (command, c.wanted_force().unwrap_or(0.0))
+            }
+        }
+    }
+}
+
 /// One run in progress: the plant, its state, the road, sensors and controller. Drive it with
 /// [`Simulation::run`], or step it in your own loop with [`Simulation::advance`].
 pub struct Simulation {
     stepper: Stepper<RoadGenerator>,
     sensors: Sensors,
-    controller: Box<dyn Controller + Send>,
+    controller: Law,
     metrics: MetricsAccumulator,
     timing: Timing,
     /// Steps until the next control tick and the next recorded row.
@@ -344,7 +379,7 @@ impl Simulation {
         Ok(Simulation {
             stepper: Stepper::new(qc.plant(), road, s.step),
             sensors,
-            controller: scenario.controller.build_for(scenario.control_period, qc)?,
+            controller: Law::new(&scenario.controller, scenario.control_period, qc)?,
             metrics: MetricsAccumulator::new(
                 s.duration,
                 s.output_step,
@@ -452,8 +487,7 @@ impl Simulation {
             self.stepper.truth_without_acceleration()
         };
         let m: Measurement = self.sensors.measure(&truth);
-        self.command = self.controller.update(&m);
-        self.wanted = self.controller.wanted_force().unwrap_or(0.0);
+        (self.command, self.wanted) = self.controller.update(&m);
         if !self.command.is_finite() {
             return Err(ModelError::NonFinite {
                 time_s: self.time(),

@@ -9,6 +9,9 @@ use crate::road::Excitation;
 use crate::sensors::Truth;
 use crate::sim::Row;
 
+/// Steps between two checks that the state is finite in [`Stepper::step_n`].
+const BLOCK: usize = 16;
+
 /// The quarter car in motion over a road: the precomputed plant, its state, the road sample at
 /// the current grid point and the road source that gives the next one.
 #[derive(Clone, Debug)]
@@ -60,13 +63,61 @@ impl<R: Excitation> Stepper<R> {
     fn step_n_as(&mut self, kernel: Kernel, command: f64, n: usize) -> Result<()> {
         // Each step's road sample is drawn one step ahead, so that computing it (a `sin` for
         // the sine road) overlaps the step before rather than delaying the step that needs it.
+        // The samples of a block are kept: a state that is not finite stays so, so one check
+        // after the block finds whether a step failed, and the block is then stepped again one
+        // step at a time to stop at the same step, naming the same variable.
+        let mut road = [0.0; BLOCK];
         let mut road_next = self.road.next_sample();
-        for i in 0..n {
-            let ahead = if i + 1 < n {
-                self.road.next_sample()
+        let mut left = n;
+        while left > 0 {
+            let m = left.min(BLOCK);
+            let (start, road_start) = (self.state, self.road_now);
+            let mut state = start;
+            let mut road_now = road_start;
+            for (i, r) in road[..m].iter_mut().enumerate() {
+                let ahead = if i + 1 < left {
+                    self.road.next_sample()
+                } else {
+                    0.0
+                };
+                *r = road_next;
+                let input = StepInput {
+                    road_start: road_now,
+                    road_end: road_next,
+                    command,
+                };
+                self.plant.step_as(kernel, &mut state, &input, self.h);
+                road_now = road_next;
+                road_next = ahead;
+            }
+            if state.non_finite().is_some() {
+                self.step_again(kernel, command, start, road_start, &road[..m])?;
             } else {
-                0.0
-            };
+                self.state = state;
+                self.road_now = road_now;
+                self.k += m as u64;
+            }
+            left -= m;
+        }
+        Ok(())
+    }
+
+    /// A block of [`Stepper::step_n`] whose state ended not finite, stepped again from its
+    /// start one step at a time: stops at the first step whose state is not finite (there is
+    /// one, the same numbers being computed again).
+    #[cold]
+    #[inline(never)]
+    fn step_again(
+        &mut self,
+        kernel: Kernel,
+        command: f64,
+        start: State,
+        road_start: f64,
+        road: &[f64],
+    ) -> Result<()> {
+        self.state = start;
+        self.road_now = road_start;
+        for &road_next in road {
             let input = StepInput {
                 road_start: self.road_now,
                 road_end: road_next,
@@ -74,7 +125,6 @@ impl<R: Excitation> Stepper<R> {
             };
             self.plant.step_as(kernel, &mut self.state, &input, self.h);
             self.road_now = road_next;
-            road_next = ahead;
             self.k += 1;
             if let Some(variable) = self.state.non_finite() {
                 return Err(ModelError::NonFinite {

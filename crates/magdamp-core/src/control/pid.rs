@@ -92,6 +92,7 @@ impl PidController {
     }
 
     /// One tick on measured value `y`.
+    #[inline]
     pub fn step(&mut self, y: f64) -> f64 {
         let c = &self.config;
         let tc = self.period;
@@ -118,6 +119,7 @@ impl PidController {
 }
 
 impl Controller for PidController {
+    #[inline]
     fn update(&mut self, m: &Measurement) -> f64 {
         let y = match self.config.measure {
             PidMeasure::BodyDisplacement => m.body_disp,
