@@ -2,8 +2,8 @@
 //! controller kind, every road kind, every driver mode and kernel, noisy and delayed sensors,
 //! lanes that fail (diverge, are rejected, end with non-finite metrics) among lanes that run on.
 
-use magdamp_core::lanes::{compatible, simulate_lanes, LANES};
-use magdamp_core::{simulate, Scenario};
+use magdamp_core::lanes::{compatible, simulate_lanes, simulate_lanes_peaks, LANES};
+use magdamp_core::{simulate, Peaks, Scenario};
 use std::path::Path;
 
 /// A 1-s variant of the paper preset with `extra` TOML laid over it.
@@ -164,4 +164,107 @@ fn failing_lanes_leave_their_neighbours_alone() {
     assert!(expected[5].starts_with("error:"), "{}", expected[5]);
     assert!(!expected[0].starts_with("error:"));
     assert_eq!(lanes(&group), expected);
+}
+
+/// The scalar engine's summary and [`Peaks`] of each scenario, as text showing every bit.
+fn scalar_peaks(scenarios: &[Scenario]) -> Vec<String> {
+    scenarios
+        .iter()
+        .map(|s| {
+            let mut peaks = Peaks::new(s.quarter_car.coil.resistance);
+            match simulate(s, &mut peaks) {
+                Ok(summary) => format!("{summary:?} {peaks:?}"),
+                Err(e) => format!("error: {e}"),
+            }
+        })
+        .collect()
+}
+
+fn lanes_peaks(scenarios: &[Scenario]) -> Vec<String> {
+    simulate_lanes_peaks(scenarios)
+        .into_iter()
+        .map(|r| match r {
+            Ok((summary, peaks)) => format!("{summary:?} {peaks:?}"),
+            Err(e) => format!("error: {e}"),
+        })
+        .collect()
+}
+
+/// Lanes whose plants differ in every parameter of the plant (masses, tyre and its lift-off,
+/// spring, damper, magnet, coil, driver limits and lag) and whose controllers differ, in every
+/// driver kernel, with the peaks of the rows: each lane's summary and peaks are its scalar
+/// run's with a [`Peaks`] observer. Among them a lane whose stiff tyre makes the RK4 step
+/// unstable (it diverges) and one the model rejects (a negative mass).
+#[test]
+fn lanes_of_different_plants_match_with_their_peaks() {
+    for driver in DRIVERS {
+        let group: Vec<Scenario> = (0..LANES)
+            .map(|i| {
+                let f = i as f64;
+                let controller = if driver.contains("force") {
+                    CONTROLLERS[4 + i % 3]
+                } else {
+                    CONTROLLERS[2 + i % 5]
+                };
+                let road = ROADS[i % 3];
+                let mut s = scenario(&format!("{driver}\n{controller}\n{road}"), 1 + i as u64);
+                s.control_period = 1e-3; // one period for every controller kind
+                let qc = &mut s.quarter_car;
+                qc.vehicle.sprung_mass *= 1.0 + 0.05 * f;
+                qc.vehicle.unsprung_mass *= 1.0 - 0.02 * f;
+                qc.vehicle.tire_stiffness *= 1.0 + 0.03 * f;
+                qc.vehicle.tire_liftoff = i % 2 == 0;
+                qc.spring_stiffness *= 1.0 + 0.04 * f;
+                qc.damper.linear *= 1.0 - 0.04 * f;
+                qc.damper.quadratic = 50.0 * f;
+                qc.magnet.turns *= 1.0 + 0.3 * f;
+                qc.magnet.static_gap *= 1.0 + 0.02 * f;
+                qc.coil.resistance *= 1.0 + 0.1 * f;
+                qc.coil.inductance *= 1.0 + 0.05 * f;
+                qc.driver.max_current *= 1.0 - 0.03 * f;
+                if let Some(tau) = &mut qc.driver.time_constant {
+                    *tau *= 1.0 + 0.1 * f;
+                }
+                qc.driver.max_force *= 1.0 + 0.05 * f;
+                if i == 7 {
+                    qc.vehicle.tire_stiffness = 1e12;
+                }
+                if i == 9 {
+                    qc.vehicle.sprung_mass = -1.0;
+                }
+                s
+            })
+            .collect();
+        for (i, w) in group.windows(2).enumerate() {
+            assert!(
+                compatible(&w[0], &w[1]),
+                "{driver}: lanes {i} and {}: {:?} {:?} {:?} {:?}",
+                i + 1,
+                w[0].simulation,
+                w[1].simulation,
+                (w[0].control_period, w[0].quarter_car.plant().kernel()),
+                (w[1].control_period, w[1].quarter_car.plant().kernel()),
+            );
+            assert_ne!(w[0].quarter_car, w[1].quarter_car);
+        }
+        let expected = scalar_peaks(&group);
+        assert!(
+            expected[7].contains("diverged"),
+            "{driver}: {}",
+            expected[7]
+        );
+        assert!(
+            expected[9].starts_with("error:"),
+            "{driver}: {}",
+            expected[9]
+        );
+        assert!(
+            !expected[8].starts_with("error:"),
+            "{driver}: {}",
+            expected[8]
+        );
+        assert_eq!(lanes_peaks(&group), expected, "{driver}");
+        // A part of the group (the narrower lanes): the same.
+        assert_eq!(lanes_peaks(&group[..5]), expected[..5], "{driver}, 5 lanes");
+    }
 }

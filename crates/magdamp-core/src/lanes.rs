@@ -1,9 +1,10 @@
 //! Several runs stepped together, one run per SIMD lane (MODEL.md §9, §13 for each lane).
 //!
-//! Runs that share the plant and the timing (step, control period, output step, duration,
-//! window) — the seeds of one sweep point, or the points of a sweep over controller or road
-//! settings — differ only in their state, road, sensors and controller. [`simulate_lanes`] runs up
-//! to [`LANES`] of them side by side. The whole run loop is compiled for the widest vectors the
+//! Runs that share the timing (step, control period, output step, duration, window) and the
+//! plant's stepping kernel (driver mode, a driver lag or none, a magnet or none) — the seeds of
+//! one sweep point, the points of a sweep, the candidates of a design study — differ in their
+//! plant's parameters, state, road, sensors and controller. [`simulate_lanes`] runs up to
+//! [`LANES`] of them side by side, each lane with its own plant's parameters. The whole run loop is compiled for the widest vectors the
 //! CPU has (AVX-512 or AVX2, chosen at run time; SSE2 otherwise) with the lanes' states held as a
 //! structure of arrays: the RK4 steps between events go through one loop over the lanes whose
 //! body is [`Plant::step_as`] itself, and the recorded rows' metrics through one loop over the
@@ -17,8 +18,8 @@
 //! stops being finite, or whose controller fails, ends with its error; the others run on.
 
 use crate::error::{ModelError, Result};
-use crate::metrics::{MetricsLanes, RowLanes, Summary};
-use crate::quarter_car::{Kernel, Plant, State, StepInput};
+use crate::metrics::{MetricsLanes, Peaks, PeaksLanes, RowLanes, Summary};
+use crate::quarter_car::{Kernel, Plant, PlantLanes, State, StepInput};
 use crate::sim::{Scenario, Simulation};
 
 /// Runs stepped together at most.
@@ -42,21 +43,40 @@ pub fn instruction_set() -> &'static str {
     "sse2"
 }
 
-/// Whether two scenarios can share lanes: the same plant and the same timing.
+/// Whether two scenarios can share lanes: the same timing, and plants of the same stepping
+/// kernel ([`Plant::shares_lanes_with`]; their parameters may differ).
 pub fn compatible(a: &Scenario, b: &Scenario) -> bool {
     let (s, t) = (&a.simulation, &b.simulation);
-    a.quarter_car == b.quarter_car
-        && s.duration == t.duration
+    s.duration == t.duration
         && s.step == t.step
         && s.output_step == t.output_step
         && s.window == t.window
         && a.control_period == b.control_period
+        && (a.quarter_car == b.quarter_car
+            || a.quarter_car
+                .plant()
+                .shares_lanes_with(&b.quarter_car.plant()))
 }
 
 /// Runs every scenario to the end, metrics only, and returns their summaries in order: the same
 /// results as [`crate::simulate`]`(s, &mut ())` for each. Consecutive [`compatible`] scenarios
 /// are stepped together, [`LANES`] at a time.
 pub fn simulate_lanes(scenarios: &[Scenario]) -> Vec<Result<Summary>> {
+    lanes_of(scenarios, false)
+        .into_iter()
+        .map(|r| r.map(|(s, _)| s))
+        .collect()
+}
+
+/// [`simulate_lanes`] with each run's [`Peaks`] as well: for each scenario the same results as
+/// [`crate::simulate`]`(s, &mut p)` with `p = Peaks::new(s.quarter_car.coil.resistance)`.
+pub fn simulate_lanes_peaks(scenarios: &[Scenario]) -> Vec<Result<(Summary, Peaks)>> {
+    lanes_of(scenarios, true)
+}
+
+/// The runs of [`simulate_lanes`], with their peaks if `peaks` (otherwise the peaks are
+/// empty, not those of the run).
+fn lanes_of(scenarios: &[Scenario], peaks: bool) -> Vec<Result<(Summary, Peaks)>> {
     let mut out = Vec::with_capacity(scenarios.len());
     let mut start = 0;
     while start < scenarios.len() {
@@ -67,31 +87,42 @@ pub fn simulate_lanes(scenarios: &[Scenario]) -> Vec<Result<Summary>> {
         {
             end += 1;
         }
-        out.extend(run_group(&scenarios[start..end]));
+        out.extend(run_group(&scenarios[start..end], peaks));
         start = end;
     }
     out
 }
 
-/// One lane: its run, and how it ended if it has.
+/// One lane: its run, how it ended if it has, and its peaks at the end.
 struct Lane {
     sim: Simulation,
     failed: Option<ModelError>,
+    peaks: Peaks,
 }
 
 /// Runs compatible scenarios (at most [`LANES`]) side by side.
-fn run_group(group: &[Scenario]) -> Vec<Result<Summary>> {
+fn run_group(group: &[Scenario], peaks: bool) -> Vec<Result<(Summary, Peaks)>> {
     if let [alone] = group {
         // One run has no lanes to share: the scalar loop is faster than one lane of eight.
-        return vec![crate::simulate(alone, &mut ())];
+        let mut p = Peaks::new(alone.quarter_car.coil.resistance);
+        let summary = if peaks {
+            crate::simulate(alone, &mut p)
+        } else {
+            crate::simulate(alone, &mut ())
+        };
+        return vec![summary.map(|s| (s, p))];
     }
-    let mut results: Vec<Option<Result<Summary>>> = Vec::with_capacity(group.len());
+    let mut results: Vec<Option<Result<(Summary, Peaks)>>> = Vec::with_capacity(group.len());
     let mut lanes = Vec::with_capacity(group.len());
     let mut slots = Vec::with_capacity(group.len());
     for (i, s) in group.iter().enumerate() {
         match Simulation::new(s) {
             Ok(sim) => {
-                lanes.push(Lane { sim, failed: None });
+                lanes.push(Lane {
+                    sim,
+                    failed: None,
+                    peaks: Peaks::default(),
+                });
                 slots.push(i);
                 results.push(None);
             }
@@ -112,7 +143,7 @@ fn run_group(group: &[Scenario]) -> Vec<Result<Summary>> {
         for (lane, i) in lanes.into_iter().zip(slots) {
             results[i] = Some(match lane.failed {
                 Some(e) => Err(e),
-                None => lane.sim.summary().checked(),
+                None => lane.sim.summary().checked().map(|s| (s, lane.peaks)),
             });
         }
     }
@@ -216,11 +247,18 @@ fn set_lane<const N: usize>(y: &mut Soa<N>, l: usize, s: &State) {
 /// lanes share the timing), the quiet steps between them in [`step_block`].
 #[inline(always)]
 fn run_as<const N: usize>(kernel: Kernel, lanes: &mut [Lane], shared_road: bool) {
-    let plant = lanes[0].sim.plant().clone();
+    let plants: Vec<&Plant> = lanes.iter().map(|l| l.sim.plant()).collect();
+    let plant = PlantLanes::<N>::new(&plants);
     let timing = lanes[0].sim.timing();
     let h = lanes[0].sim.stepper().step_size();
     let steps = timing.steps;
-    let mut metrics = MetricsLanes::<N>::like(lanes[0].sim.metrics());
+    let resistance: [f64; N] = std::array::from_fn(|l| {
+        lanes
+            .get(l)
+            .map_or(0.0, |lane| lane.sim.metrics().resistance())
+    });
+    let mut metrics = MetricsLanes::<N>::like(lanes[0].sim.metrics(), resistance);
+    let mut peaks = PeaksLanes::<N>::new(resistance);
     let mut g = Group {
         y: [[0.0; N]; 5],
         road: [0.0; N],
@@ -254,7 +292,9 @@ fn run_as<const N: usize>(kernel: Kernel, lanes: &mut [Lane], shared_road: bool)
         }
         if to_output == 0 {
             to_output = timing.per_output;
-            metrics.add(&rows(&plant, kernel, &g));
+            let r = rows(&plant, kernel, &g);
+            metrics.add(&r);
+            peaks.add(&r);
         }
         to_control = to_control.wrapping_sub(1);
         to_output = to_output.wrapping_sub(1);
@@ -289,13 +329,14 @@ fn run_as<const N: usize>(kernel: Kernel, lanes: &mut [Lane], shared_road: bool)
                 .stepper_mut()
                 .set_position(g.state(l), g.road[l], k as u64);
             lane.sim.set_metrics(metrics.lane(l));
+            lane.peaks = peaks.lane(l);
         }
     }
 }
 
 /// The values the metrics read from the row now, every lane: [`crate::Stepper::add_metrics`].
 #[inline(always)]
-fn rows<const N: usize>(plant: &Plant, kernel: Kernel, g: &Group<N>) -> RowLanes<N> {
+fn rows<const N: usize>(plant: &PlantLanes<N>, kernel: Kernel, g: &Group<N>) -> RowLanes<N> {
     let mut r = RowLanes {
         body_disp: [0.0; N],
         body_acc: [0.0; N],
@@ -306,7 +347,9 @@ fn rows<const N: usize>(plant: &Plant, kernel: Kernel, g: &Group<N>) -> RowLanes
     };
     for l in 0..N {
         let s = g.state(l);
-        let e = plant.evaluate_as(kernel, &s, g.road[l], g.command[l]);
+        let e = plant
+            .lane(l)
+            .evaluate_as(kernel, &s, g.road[l], g.command[l]);
         r.body_disp[l] = s.body_disp;
         r.body_acc[l] = e.body_acc;
         r.deflection[l] = s.body_disp - s.wheel_disp;
@@ -327,7 +370,7 @@ fn rows<const N: usize>(plant: &Plant, kernel: Kernel, g: &Group<N>) -> RowLanes
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn step_block<const N: usize>(
-    plant: &Plant,
+    plant: &PlantLanes<N>,
     kernel: Kernel,
     lanes: &mut [Lane],
     g: &mut Group<N>,
@@ -381,7 +424,7 @@ fn step_block<const N: usize>(
         }
         let column: Vec<f64> = buffer[..=n].iter().map(|b| b[l]).collect();
         lane.failed = Some(replay(
-            plant,
+            &plant.lane(l),
             kernel,
             lane_state(&start, l),
             &column,
@@ -396,7 +439,7 @@ fn step_block<const N: usize>(
 /// One RK4 step of every lane.
 #[inline(always)]
 fn step_lanes<const N: usize>(
-    plant: &Plant,
+    plant: &PlantLanes<N>,
     kernel: Kernel,
     y: &mut Soa<N>,
     start: &[f64; N],
@@ -411,7 +454,7 @@ fn step_lanes<const N: usize>(
             road_end: end[l],
             command: command[l],
         };
-        plant.step_as(kernel, &mut state, &input, h);
+        plant.lane(l).step_as(kernel, &mut state, &input, h);
         set_lane(y, l, &state);
     }
 }

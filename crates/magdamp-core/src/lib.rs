@@ -49,7 +49,7 @@ pub use driver::{Coil, DriveMode, Driver};
 pub use error::{ModelError, Result};
 pub use linear::StateSpace;
 pub use magnet::{MagnetCircuit, MagnetModel};
-pub use metrics::{Comparison, Summary};
+pub use metrics::{Comparison, Peaks, Summary};
 pub use quarter_car::{Kernel, Plant, QuarterCar, State, StepInput, Vehicle};
 pub use road::{Iso8608Class, Iso8608Method, RoadSpec};
 pub use sensors::{Measurement, SensorConfig};

@@ -177,11 +177,11 @@ impl MagnetCircuit {
 /// `F_m = (μ0 S / 2) (N i + H_c d_m)² / x_e²`, folded into constants.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct MagnetCoefficients {
-    half_mu0_s: f64,
-    turns: f64,
-    pm_mmf: f64,
-    gap_offset: f64,
-    stop_gap: f64,
+    pub(crate) half_mu0_s: f64,
+    pub(crate) turns: f64,
+    pub(crate) pm_mmf: f64,
+    pub(crate) gap_offset: f64,
+    pub(crate) stop_gap: f64,
 }
 
 impl MagnetCoefficients {

@@ -2,7 +2,7 @@
 //! passive. Accumulated row by row, so a run needs no stored time series.
 
 use crate::analysis::iso2631::{Comfort, ComfortAccumulator};
-use crate::sim::Row;
+use crate::sim::{Observer, Row};
 use serde::{Deserialize, Serialize};
 
 /// Whole-run statistics of one quantity.
@@ -232,6 +232,11 @@ impl MetricsAccumulator {
         }
     }
 
+    /// The coil resistance of the coil loss, Ω.
+    pub(crate) fn resistance(&self) -> f64 {
+        self.resistance
+    }
+
     /// Adds the next recorded row (rows come in time order).
     #[inline]
     pub fn add(&mut self, r: &Row) {
@@ -383,14 +388,17 @@ pub(crate) struct MetricsLanes<const N: usize> {
     row: u64,
     power: [f64; N],
     loss: [f64; N],
+    /// Each lane's coil resistance (for the coil loss).
+    resistance: [f64; N],
     comfort: Option<crate::analysis::iso2631::ComfortLanes<N>>,
-    /// The settings (window count and length, duration, resistance, the comfort filter).
+    /// The settings (window count and length, duration, the comfort filter).
     like: MetricsAccumulator,
 }
 
 impl<const N: usize> MetricsLanes<N> {
-    /// Empty accumulators in every lane, with the settings of `like` (which has no rows yet).
-    pub(crate) fn like(like: &MetricsAccumulator) -> Self {
+    /// Empty accumulators in every lane, with the settings of `like` (which has no rows yet) and
+    /// lane `l`'s coil resistance `resistance[l]`.
+    pub(crate) fn like(like: &MetricsAccumulator, resistance: [f64; N]) -> Self {
         MetricsLanes {
             whole: Default::default(),
             windows: Vec::with_capacity(like.window_count as usize),
@@ -399,6 +407,7 @@ impl<const N: usize> MetricsLanes<N> {
             row: 0,
             power: [0.0; N],
             loss: [0.0; N],
+            resistance,
             comfort: like
                 .comfort
                 .as_ref()
@@ -426,10 +435,9 @@ impl<const N: usize> MetricsLanes<N> {
         let window = &mut self.windows[w];
         window[0].add(&r.body_disp);
         window[1].add(&r.body_acc);
-        let resistance = self.like.resistance;
         for l in 0..N {
             self.power[l] += r.voltage[l] * r.current[l];
-            self.loss[l] += r.current[l] * r.current[l] * resistance;
+            self.loss[l] += r.current[l] * r.current[l] * self.resistance[l];
         }
         if let Some(c) = &mut self.comfort {
             c.add(&r.body_acc);
@@ -452,8 +460,98 @@ impl<const N: usize> MetricsLanes<N> {
             window_row: self.window_row,
             power: self.power[l],
             loss: self.loss[l],
+            resistance: self.resistance[l],
             comfort: self.comfort.as_ref().map(|c| c.lane(l)),
             ..self.like.clone()
+        }
+    }
+}
+
+/// Peaks of the coil's loss, voltage and current and of the deflection and tyre load over the
+/// recorded rows of a run (an [`Observer`]; the lanes of [`crate::lanes::simulate_lanes_peaks`]
+/// track the same numbers).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Peaks {
+    resistance: f64,
+    /// Largest `i² R`, W.
+    pub coil_power_w: f64,
+    /// Largest |U|, V.
+    pub voltage_v: f64,
+    /// Largest |i|, A.
+    pub current_a: f64,
+    /// Largest |deflection|, m.
+    pub deflection_m: f64,
+    /// Largest |dynamic tyre force|, N.
+    pub tire_force_n: f64,
+}
+
+impl Peaks {
+    /// Peaks of a run whose coil has `resistance` Ω.
+    pub fn new(resistance: f64) -> Peaks {
+        Peaks {
+            resistance,
+            ..Peaks::default()
+        }
+    }
+}
+
+impl Observer for Peaks {
+    fn observe(&mut self, r: &Row) {
+        let i = r.coil_current_a;
+        self.coil_power_w = self.coil_power_w.max(i * i * self.resistance);
+        self.voltage_v = self.voltage_v.max(r.coil_voltage_v.abs());
+        self.current_a = self.current_a.max(i.abs());
+        self.deflection_m = self.deflection_m.max(r.deflection_m.abs());
+        self.tire_force_n = self.tire_force_n.max(r.tire_force_n.abs());
+    }
+}
+
+/// [`Peaks`] for `N` runs at once, one per lane: the same operations on the same row values.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PeaksLanes<const N: usize> {
+    resistance: [f64; N],
+    coil_power: [f64; N],
+    voltage: [f64; N],
+    current: [f64; N],
+    deflection: [f64; N],
+    tire_force: [f64; N],
+}
+
+impl<const N: usize> PeaksLanes<N> {
+    /// No rows yet; lane `l`'s coil has `resistance[l]` Ω.
+    pub(crate) fn new(resistance: [f64; N]) -> Self {
+        PeaksLanes {
+            resistance,
+            coil_power: [0.0; N],
+            voltage: [0.0; N],
+            current: [0.0; N],
+            deflection: [0.0; N],
+            tire_force: [0.0; N],
+        }
+    }
+
+    /// [`Peaks::observe`] in every lane.
+    #[inline(always)]
+    pub(crate) fn add(&mut self, r: &RowLanes<N>) {
+        for l in 0..N {
+            let i = r.current[l];
+            self.coil_power[l] = self.coil_power[l].max(i * i * self.resistance[l]);
+            self.voltage[l] = self.voltage[l].max(r.voltage[l].abs());
+            self.current[l] = self.current[l].max(i.abs());
+            self.deflection[l] = self.deflection[l].max(r.deflection[l].abs());
+            self.tire_force[l] = self.tire_force[l].max(r.tire_force[l].abs());
+        }
+    }
+
+    /// Lane `l`'s peaks.
+    pub(crate) fn lane(&self, l: usize) -> Peaks {
+        Peaks {
+            resistance: self.resistance[l],
+            coil_power_w: self.coil_power[l],
+            voltage_v: self.voltage[l],
+            current_a: self.current[l],
+            deflection_m: self.deflection[l],
+            tire_force_n: self.tire_force[l],
         }
     }
 }

@@ -435,6 +435,12 @@ impl Plant {
         }
     }
 
+    /// Whether a run of this plant can be stepped in lanes beside a run of `other`
+    /// ([`PlantLanes`]): the same kernel, and a magnet in both or in neither.
+    pub fn shares_lanes_with(&self, other: &Plant) -> bool {
+        self.kernel() == other.kernel() && self.has_magnet == other.has_magnet
+    }
+
     /// [`Plant::step`] with the kernel given: `kernel` must be [`Plant::kernel`].
     #[inline(always)]
     pub fn step_as(&self, kernel: Kernel, state: &mut State, input: &StepInput, h: f64) {
@@ -481,6 +487,118 @@ impl Plant {
             state.body_vel,
             state.wheel_vel,
         ] = y;
+    }
+}
+
+/// The plants of up to `N` runs stepped together ([`crate::lanes`]), one per lane, as a
+/// structure of arrays: every parameter as `[f64; N]`. The lanes share the kernel and whether a
+/// magnet acts ([`Plant::shares_lanes_with`]); their parameters may differ.
+pub(crate) struct PlantLanes<const N: usize> {
+    mode: DriveMode,
+    has_magnet: bool,
+    inv_sprung: [f64; N],
+    inv_unsprung: [f64; N],
+    spring: [f64; N],
+    tire_stiffness: [f64; N],
+    tire_tension_limit: [f64; N],
+    static_gap: [f64; N],
+    stop_gap: [f64; N],
+    stop_stiffness: [f64; N],
+    static_force: [f64; N],
+    resistance: [f64; N],
+    inv_inductance: [f64; N],
+    max_voltage: [f64; N],
+    max_current: [f64; N],
+    limit_voltage: [f64; N],
+    current_limit: [f64; N],
+    inv_current_lag: [f64; N],
+    max_force: [f64; N],
+    damper_linear: [f64; N],
+    damper_quadratic: [f64; N],
+    damper_rod_coupling: [f64; N],
+    magnet_half_mu0_s: [f64; N],
+    magnet_turns: [f64; N],
+    magnet_pm_mmf: [f64; N],
+    magnet_gap_offset: [f64; N],
+    magnet_stop_gap: [f64; N],
+}
+
+impl<const N: usize> PlantLanes<N> {
+    /// The plants of `plants` (at least one, at most `N`) in lanes `0, 1, …`; the lanes after
+    /// them hold a copy of the first.
+    pub(crate) fn new(plants: &[&Plant]) -> Self {
+        assert!(!plants.is_empty() && plants.len() <= N);
+        let each = |f: fn(&Plant) -> f64| -> [f64; N] {
+            std::array::from_fn(|l| f(plants.get(l).copied().unwrap_or(plants[0])))
+        };
+        PlantLanes {
+            mode: plants[0].mode,
+            has_magnet: plants[0].has_magnet,
+            inv_sprung: each(|p| p.inv_sprung),
+            inv_unsprung: each(|p| p.inv_unsprung),
+            spring: each(|p| p.spring),
+            tire_stiffness: each(|p| p.tire_stiffness),
+            tire_tension_limit: each(|p| p.tire_tension_limit),
+            static_gap: each(|p| p.static_gap),
+            stop_gap: each(|p| p.stop_gap),
+            stop_stiffness: each(|p| p.stop_stiffness),
+            static_force: each(|p| p.static_force),
+            resistance: each(|p| p.resistance),
+            inv_inductance: each(|p| p.inv_inductance),
+            max_voltage: each(|p| p.max_voltage),
+            max_current: each(|p| p.max_current),
+            limit_voltage: each(|p| p.limit_voltage),
+            current_limit: each(|p| p.current_limit),
+            inv_current_lag: each(|p| p.inv_current_lag),
+            max_force: each(|p| p.max_force),
+            damper_linear: each(|p| p.damper.linear),
+            damper_quadratic: each(|p| p.damper.quadratic),
+            damper_rod_coupling: each(|p| p.damper.rod_coupling),
+            magnet_half_mu0_s: each(|p| p.magnet.half_mu0_s),
+            magnet_turns: each(|p| p.magnet.turns),
+            magnet_pm_mmf: each(|p| p.magnet.pm_mmf),
+            magnet_gap_offset: each(|p| p.magnet.gap_offset),
+            magnet_stop_gap: each(|p| p.magnet.stop_gap),
+        }
+    }
+
+    /// Lane `l`'s plant, field for field the plant it was built from (inlined into a loop over
+    /// the lanes, each parameter is read from its array).
+    #[inline(always)]
+    pub(crate) fn lane(&self, l: usize) -> Plant {
+        Plant {
+            mode: self.mode,
+            has_magnet: self.has_magnet,
+            inv_sprung: self.inv_sprung[l],
+            inv_unsprung: self.inv_unsprung[l],
+            spring: self.spring[l],
+            tire_stiffness: self.tire_stiffness[l],
+            tire_tension_limit: self.tire_tension_limit[l],
+            static_gap: self.static_gap[l],
+            stop_gap: self.stop_gap[l],
+            stop_stiffness: self.stop_stiffness[l],
+            static_force: self.static_force[l],
+            resistance: self.resistance[l],
+            inv_inductance: self.inv_inductance[l],
+            max_voltage: self.max_voltage[l],
+            max_current: self.max_current[l],
+            limit_voltage: self.limit_voltage[l],
+            current_limit: self.current_limit[l],
+            inv_current_lag: self.inv_current_lag[l],
+            max_force: self.max_force[l],
+            damper: Damper {
+                linear: self.damper_linear[l],
+                quadratic: self.damper_quadratic[l],
+                rod_coupling: self.damper_rod_coupling[l],
+            },
+            magnet: MagnetCoefficients {
+                half_mu0_s: self.magnet_half_mu0_s[l],
+                turns: self.magnet_turns[l],
+                pm_mmf: self.magnet_pm_mmf[l],
+                gap_offset: self.magnet_gap_offset[l],
+                stop_gap: self.magnet_stop_gap[l],
+            },
+        }
     }
 }
 

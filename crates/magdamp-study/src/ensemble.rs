@@ -7,8 +7,8 @@
 //! [`LANES`] seeds to a parallel task.
 
 use crate::error::{Result, StudyError};
-use magdamp_core::lanes::{simulate_lanes, LANES};
-use magdamp_core::{simulate, Comparison, Observer, Scenario, Summary};
+use magdamp_core::lanes::{compatible, simulate_lanes, simulate_lanes_peaks, LANES};
+use magdamp_core::{simulate, Comparison, Observer, Peaks, Scenario, Summary};
 use rayon::prelude::*;
 
 /// The seeds `first, first + 1, …, first + count − 1`.
@@ -121,4 +121,42 @@ pub fn compare(
         })
         .collect::<Result<_>>()?;
     Ok(chunks.into_iter().flatten().collect())
+}
+
+/// Runs every scenario to the end, metrics and [`Peaks`], in parallel and in SIMD lanes: the
+/// scenarios that can share lanes ([`compatible`]: the same timing and stepping kernel, any
+/// plant parameters, controller and road) are stepped together, [`LANES`] to a parallel task.
+/// Returns each scenario's result in the order of `scenarios`: the same as
+/// [`magdamp_core::simulate`] with a [`Peaks`] observer, one at a time.
+pub fn run_all(scenarios: Vec<Scenario>) -> Vec<magdamp_core::Result<(Summary, Peaks)>> {
+    let n = scenarios.len();
+    // The classes of scenarios that can share lanes, each in the order given.
+    let mut classes: Vec<Vec<(usize, Scenario)>> = Vec::new();
+    for (i, s) in scenarios.into_iter().enumerate() {
+        match classes.iter_mut().find(|c| compatible(&c[0].1, &s)) {
+            Some(c) => c.push((i, s)),
+            None => classes.push(vec![(i, s)]),
+        }
+    }
+    let mut groups: Vec<(Vec<usize>, Vec<Scenario>)> = Vec::new();
+    for class in classes {
+        let mut it = class.into_iter().peekable();
+        while it.peek().is_some() {
+            groups.push(it.by_ref().take(LANES).unzip());
+        }
+    }
+    let done: Vec<(Vec<usize>, Vec<magdamp_core::Result<(Summary, Peaks)>>)> = groups
+        .into_par_iter()
+        .map(|(index, group)| (index, simulate_lanes_peaks(&group)))
+        .collect();
+    let mut out: Vec<Option<magdamp_core::Result<(Summary, Peaks)>>> =
+        (0..n).map(|_| None).collect();
+    for (index, results) in done {
+        for (i, r) in index.into_iter().zip(results) {
+            out[i] = Some(r);
+        }
+    }
+    out.into_iter()
+        .map(|r| r.unwrap_or_else(|| unreachable!("every scenario is in one group")))
+        .collect()
 }

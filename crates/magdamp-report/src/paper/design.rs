@@ -1,10 +1,10 @@
 //! Design exploration: the semi-active reduction against coil turns and static gap.
 
-use super::{summary_of, with_seed, Cell, Context, ReportError, Study, Table};
+use super::{with_seed, Cell, Context, ReportError, Study, Table};
 use crate::plot::{Content, Figure, HeatMap};
 use magdamp_core::analysis::mean_ci95;
 use magdamp_core::metrics::Comparison;
-use rayon::prelude::*;
+use magdamp_core::Scenario;
 
 /// Mean reductions of one cell, `None` where the variant is statically unstable or diverges.
 #[derive(Clone, Copy)]
@@ -22,20 +22,28 @@ pub(crate) fn design_map(ctx: &Context) -> Result<Study, ReportError> {
             (0..turns.len()).flat_map(move |i| (0..s.design_seeds).map(move |k| (i, j, k)))
         })
         .collect();
-    let runs: Vec<Option<Comparison>> = jobs
-        .par_iter()
-        .map(|&(i, j, k)| {
+    // Every cell's passive and controlled runs, stepped together in SIMD lanes (the cells'
+    // plants differ, their timing does not).
+    let scenarios: Vec<Scenario> = jobs
+        .iter()
+        .flat_map(|&(i, j, k)| {
             let mut sc = with_seed(&ctx.paper, s.first_seed + k);
             sc.quarter_car.magnet.turns = turns[i];
             sc.quarter_car.magnet.static_gap = gaps[j];
-            let p = summary_of(&sc.passive());
-            ctx.progress.inc(1);
-            let c = summary_of(&sc);
-            ctx.progress.inc(1);
-            // A statically unstable or diverging variant is a result ("unstable"), not a failure.
-            p.ok().zip(c.ok()).map(|(p, c)| Comparison::new(p, c))
+            [sc.passive(), sc]
         })
         .collect();
+    let mut results = magdamp_study::ensemble::run_all(scenarios).into_iter();
+    ctx.progress.inc(2 * jobs.len() as u64);
+    let runs: Vec<Option<Comparison>> =
+        std::iter::from_fn(|| Some((results.next()?, results.next()?)))
+            // A statically unstable or diverging variant is a result ("unstable"), not a failure.
+            .map(|(p, c)| {
+                p.ok()
+                    .zip(c.ok())
+                    .map(|((p, _), (c, _))| Comparison::new(p, c))
+            })
+            .collect();
     let mut cells = vec![vec![None; turns.len()]; gaps.len()];
     for (j, row) in cells.iter_mut().enumerate() {
         for (i, cell) in row.iter_mut().enumerate() {

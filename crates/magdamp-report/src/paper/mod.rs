@@ -329,11 +329,6 @@ impl Context<'_> {
     }
 }
 
-/// Runs `scenario` for its metrics only.
-pub(crate) fn summary_of(scenario: &Scenario) -> Result<Summary, ModelError> {
-    magdamp_core::simulate(scenario, &mut ())
-}
-
 /// `scenario` with another duration.
 pub(crate) fn with_duration(scenario: &Scenario, duration: f64) -> Scenario {
     let mut s = scenario.clone();

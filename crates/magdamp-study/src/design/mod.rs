@@ -21,7 +21,8 @@ use crate::metric::Metric;
 use crate::Progress;
 use magdamp_core::analysis::{mean_ci95, MeanCi};
 use magdamp_core::metrics::reduction_percent;
-use magdamp_core::{Observer, Row, Scenario, Summary};
+pub use magdamp_core::Peaks;
+use magdamp_core::{Scenario, Summary};
 use magdamp_scenario::ScenarioError;
 use rayon::prelude::*;
 use search::Ranked;
@@ -104,43 +105,6 @@ impl Limit {
             self,
             Limit::MeanCoilPower | Limit::PeakCoilPower | Limit::TemperatureRise
         )
-    }
-}
-
-/// Peaks of the coil's loss, voltage and current and of the deflection and tyre load in a run.
-#[derive(Clone, Debug, Default)]
-pub struct Peaks {
-    resistance: f64,
-    /// Largest `i² R`, W.
-    pub coil_power_w: f64,
-    /// Largest |U|, V.
-    pub voltage_v: f64,
-    /// Largest |i|, A.
-    pub current_a: f64,
-    /// Largest |deflection|, m.
-    pub deflection_m: f64,
-    /// Largest |dynamic tyre force|, N.
-    pub tire_force_n: f64,
-}
-
-impl Peaks {
-    /// Peaks of a run whose coil has `resistance` Ω.
-    pub fn new(resistance: f64) -> Peaks {
-        Peaks {
-            resistance,
-            ..Peaks::default()
-        }
-    }
-}
-
-impl Observer for Peaks {
-    fn observe(&mut self, r: &Row) {
-        let i = r.coil_current_a;
-        self.coil_power_w = self.coil_power_w.max(i * i * self.resistance);
-        self.voltage_v = self.voltage_v.max(r.coil_voltage_v.abs());
-        self.current_a = self.current_a.max(i.abs());
-        self.deflection_m = self.deflection_m.max(r.deflection_m.abs());
-        self.tire_force_n = self.tire_force_n.max(r.tire_force_n.abs());
     }
 }
 
@@ -375,28 +339,6 @@ pub fn winding_of(spec: &DesignSpec, values: &[Value]) -> Option<WindingOutcome>
 #[derive(Default)]
 pub struct PassiveCache(Mutex<HashMap<(String, u64), Summary>>);
 
-impl PassiveCache {
-    fn get(
-        &self,
-        scenario: &Scenario,
-        seed: u64,
-        steps: &mut u64,
-    ) -> magdamp_core::Result<Summary> {
-        let passive = scenario.passive();
-        let key = (format!("{:?}", passive_key(&passive)), seed);
-        if let Some(s) = self.0.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
-            return Ok(s.clone());
-        }
-        let s = magdamp_core::simulate(&ensemble::with_seed(&passive, seed), &mut ())?;
-        *steps += run_steps(scenario);
-        self.0
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .insert(key, s.clone());
-        Ok(s)
-    }
-}
-
 /// What makes two passive runs the same (everything but the name and seed).
 fn passive_key(s: &Scenario) -> (String, String, String, String, String) {
     (
@@ -445,17 +387,29 @@ pub fn evaluate_detailed(
     values: &[Value],
     cache: &PassiveCache,
 ) -> (Outcome, Vec<f64>) {
-    let reject = |why: String| {
-        (
-            Outcome {
-                rejected: Some(why),
-                per_run: Vec::new(),
-                values: vec![f64::NAN; Limit::ALL.len()],
-                steps: 0,
-            },
-            Vec::new(),
-        )
-    };
+    evaluate_all(spec, &[values], cache)
+        .pop()
+        .unwrap_or_else(|| unreachable!("one outcome for one candidate"))
+}
+
+/// The outcome of a candidate the model rejects.
+fn rejected(why: String) -> (Outcome, Vec<f64>) {
+    (
+        Outcome {
+            rejected: Some(why),
+            per_run: Vec::new(),
+            values: vec![f64::NAN; Limit::ALL.len()],
+            steps: 0,
+        },
+        Vec::new(),
+    )
+}
+
+/// A candidate's scenarios (one per road) and winding, or why it is rejected before it runs.
+fn prepare(
+    spec: &DesignSpec,
+    values: &[Value],
+) -> std::result::Result<(Vec<Scenario>, Option<WindingOutcome>), String> {
     // The iron core runs inside the bobbin tube: checked first when both are variables (a core
     // that does not fit is unbuildable, whatever else the model would say of it) …
     let number = |key: &str| {
@@ -470,48 +424,170 @@ pub fn evaluate_detailed(
         number("coil.winding.inner_diameter"),
     ) {
         if let Some(why) = core_misfit(area, tube) {
-            return reject(why);
+            return Err(why);
         }
     }
-    let scenarios = match scenarios(spec, values) {
-        Ok(s) => s,
-        Err(why) => return reject(why),
-    };
+    let scenarios = scenarios(spec, values)?;
     // … and from the resolved winding otherwise.
     let winding = winding_of(spec, values);
     if let Some(w) = &winding {
         if let Some(why) = core_misfit(w.magnet.core_area, w.coil.design.window.inner_diameter) {
-            return reject(why);
+            return Err(why);
         }
     }
+    Ok((scenarios, winding))
+}
+
+/// Where a candidate's passive twin on one seed comes from.
+enum Twin {
+    /// Run by an earlier evaluation.
+    Cached(Summary),
+    /// Run now: its index among the runs.
+    Run(usize),
+}
+
+/// The runs of one candidate that runs: per road, per seed, the controlled run's index among
+/// the runs and the passive twin.
+struct Plan {
+    controlled: Vec<Vec<usize>>,
+    twins: Vec<Vec<Twin>>,
+}
+
+/// [`evaluate_detailed`] for several candidates at once: their outcomes in order, the same as
+/// one at a time. The runs of every candidate (each road and seed, and the passive twins not
+/// yet in `cache`, each once) are made together, stepped in SIMD lanes side by side
+/// ([`ensemble::run_all`]: candidates of other hardware and controllers share lanes).
+pub fn evaluate_all<V: AsRef<[Value]> + Sync>(
+    spec: &DesignSpec,
+    designs: &[V],
+    cache: &PassiveCache,
+) -> Vec<(Outcome, Vec<f64>)> {
+    let prepared: Vec<_> = designs
+        .par_iter()
+        .map(|v| prepare(spec, v.as_ref()))
+        .collect();
+    let mut runs: Vec<Scenario> = Vec::new();
+    let mut fresh: HashMap<(String, u64), usize> = HashMap::new();
+    let plans: Vec<Option<Plan>> = {
+        let cached = cache.0.lock().unwrap_or_else(|e| e.into_inner());
+        prepared
+            .iter()
+            .map(|p| {
+                let (scenarios, _) = p.as_ref().ok()?;
+                let mut plan = Plan {
+                    controlled: Vec::new(),
+                    twins: Vec::new(),
+                };
+                for (road, sc) in spec.roads.iter().zip(scenarios) {
+                    let mut controlled = Vec::new();
+                    for &seed in &road.seeds {
+                        controlled.push(runs.len());
+                        runs.push(ensemble::with_seed(sc, seed));
+                    }
+                    let passive = sc.passive();
+                    let text = format!("{:?}", passive_key(&passive));
+                    let mut twins = Vec::new();
+                    for &seed in &road.seeds {
+                        let key = (text.clone(), seed);
+                        twins.push(match cached.get(&key) {
+                            Some(s) => Twin::Cached(s.clone()),
+                            None => Twin::Run(*fresh.entry(key).or_insert_with(|| {
+                                runs.push(ensemble::with_seed(&passive, seed));
+                                runs.len() - 1
+                            })),
+                        });
+                    }
+                    plan.controlled.push(controlled);
+                    plan.twins.push(twins);
+                }
+                Some(plan)
+            })
+            .collect()
+    };
+    let n_runs = runs.len();
+    let mut results: Vec<Option<magdamp_core::Result<(Summary, Peaks)>>> =
+        ensemble::run_all(runs).into_iter().map(Some).collect();
+    {
+        let mut cached = cache.0.lock().unwrap_or_else(|e| e.into_inner());
+        for (key, &i) in &fresh {
+            if let Some(Ok((s, _))) = &results[i] {
+                cached.insert(key.clone(), s.clone());
+            }
+        }
+    }
+    // A passive run made now counts its steps once, to the first candidate that takes it.
+    let mut claimed = vec![false; n_runs];
+    prepared
+        .into_iter()
+        .zip(plans)
+        .map(|(p, plan)| match (p, plan) {
+            (Ok((scenarios, winding)), Some(plan)) => {
+                outcome_of(spec, &scenarios, winding, &plan, &mut results, &mut claimed)
+            }
+            (Err(why), _) => rejected(why),
+            (Ok(_), None) => unreachable!("a plan for every candidate that runs"),
+        })
+        .collect()
+}
+
+/// A candidate's outcome from its runs (taken out of `results`), road by road, seed by seed.
+fn outcome_of(
+    spec: &DesignSpec,
+    scenarios: &[Scenario],
+    winding: Option<WindingOutcome>,
+    plan: &Plan,
+    results: &mut [Option<magdamp_core::Result<(Summary, Peaks)>>],
+    claimed: &mut [bool],
+) -> (Outcome, Vec<f64>) {
     let mut steps = 0;
     let mut per_run = Vec::new();
     let mut powers = Vec::new();
     let (mut mean_p, mut peak_p, mut volt, mut cur, mut defl, mut tyre) =
         (0f64, 0f64, 0f64, 0f64, 0f64, 0f64);
-    for (road, sc) in spec.roads.iter().zip(&scenarios) {
-        let r = sc.quarter_car.coil.resistance;
-        let runs = match ensemble::run(sc, &road.seeds, |_| Peaks::new(r), &|| {}) {
-            Ok(runs) => runs,
-            Err(e) => return reject(format!("road {}: {}", road.name, crate::error::chain(&e))),
-        };
+    for (r, (road, sc)) in spec.roads.iter().zip(scenarios).enumerate() {
+        let mut runs = Vec::with_capacity(road.seeds.len());
+        for (&seed, &i) in road.seeds.iter().zip(&plan.controlled[r]) {
+            match results[i].take() {
+                Some(Ok(run)) => runs.push(run),
+                Some(Err(source)) => {
+                    let e = StudyError::Run {
+                        context: format!("seed {seed}"),
+                        source,
+                    };
+                    return rejected(format!("road {}: {}", road.name, crate::error::chain(&e)));
+                }
+                None => unreachable!("each controlled run is taken once"),
+            }
+        }
         steps += run_steps(sc) * road.seeds.len() as u64;
         let static_load =
             (sc.quarter_car.vehicle.sprung_mass + sc.quarter_car.vehicle.unsprung_mass) * G;
-        for (&seed, (summary, peaks)) in road.seeds.iter().zip(&runs) {
-            let passive = match cache.get(sc, seed, &mut steps) {
-                Ok(p) => p,
-                Err(e) => return reject(format!("road {}, seed {seed}, passive: {e}", road.name)),
+        for ((&seed, (summary, peaks)), twin) in road.seeds.iter().zip(&runs).zip(&plan.twins[r]) {
+            let passive = match twin {
+                Twin::Cached(s) => s,
+                Twin::Run(i) => match &results[*i] {
+                    Some(Ok((s, _))) => {
+                        if !claimed[*i] {
+                            claimed[*i] = true;
+                            steps += run_steps(sc);
+                        }
+                        s
+                    }
+                    Some(Err(e)) => {
+                        return rejected(format!("road {}, seed {seed}, passive: {e}", road.name))
+                    }
+                    None => unreachable!("passive runs stay among the results"),
+                },
             };
             for m in &spec.objectives {
                 let red = m
-                    .of(&passive)
+                    .of(passive)
                     .zip(m.of(summary))
                     .and_then(|(p, c)| reduction_percent(p, c));
                 match red {
                     Some(v) => per_run.push(v),
                     None => {
-                        return reject(format!(
+                        return rejected(format!(
                             "road {}, seed {seed}: no reduction of {} (passive value 0 or the output rate too coarse)",
                             road.name,
                             m.key()
@@ -643,11 +719,10 @@ impl Evaluator for Local {
         xs: &[Vec<f64>],
         progress: &dyn Progress,
     ) -> Result<Vec<Outcome>> {
-        let cache = &self.cache;
-        Ok(xs
-            .par_iter()
-            .map(|x| {
-                let o = evaluate_at(spec, x, cache);
+        let designs: Vec<Vec<Value>> = xs.iter().map(|x| decode(spec, x)).collect();
+        Ok(evaluate_all(spec, &designs, &self.cache)
+            .into_iter()
+            .map(|(o, _)| {
                 progress.inc(1);
                 o
             })

@@ -23,15 +23,14 @@
 
 use super::spec::{parse_study, value_text};
 use super::{
-    candidate_with_values, evaluate_detailed, target_score, Candidate, DesignResult, DesignSpec,
-    Domain, Journal, Limit, NoJournal, Outcome, PassiveCache,
+    candidate_with_values, evaluate_all, target_score, Candidate, DesignResult, DesignSpec, Domain,
+    Journal, Limit, NoJournal, Outcome, PassiveCache,
 };
 use crate::error::{Result, StudyError};
 use crate::Progress;
 use magdamp_core::analysis::{mean_ci95, MeanCi};
 use magdamp_scenario::reader::{type_name, Section};
 use magdamp_scenario::ScenarioError;
-use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -601,14 +600,9 @@ fn run_finals(
     progress.start(stage, designs.len() as u64);
     progress.inc(resumed as u64);
     let cache = PassiveCache::default();
-    let fresh: Vec<(Outcome, Vec<f64>)> = todo
-        .par_iter()
-        .map(|&k| {
-            let r = evaluate_detailed(&s, &designs[k], &cache);
-            progress.inc(1);
-            r
-        })
-        .collect();
+    let todo_designs: Vec<&[Value]> = todo.iter().map(|&k| &designs[k][..]).collect();
+    let fresh: Vec<(Outcome, Vec<f64>)> = evaluate_all(&s, &todo_designs, &cache);
+    progress.inc(fresh.len() as u64);
     let entries: Vec<FinalEntry> = todo
         .iter()
         .zip(&fresh)
