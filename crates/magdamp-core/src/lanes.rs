@@ -19,7 +19,7 @@
 
 use crate::error::{ModelError, Result};
 use crate::metrics::{MetricsLanes, Peaks, PeaksLanes, RowLanes, Summary};
-use crate::quarter_car::{Kernel, Plant, PlantLanes, State, StepInput};
+use crate::quarter_car::{Evaluation, Kernel, Plant, PlantLanes, State, StepInput};
 use crate::sim::{Scenario, Simulation};
 
 /// Runs stepped together at most.
@@ -135,10 +135,14 @@ fn run_group(group: &[Scenario], peaks: bool) -> Vec<Result<(Summary, Peaks)>> {
         let first = &group[slots[0]].road;
         let shared_road =
             first.deterministic_at(0.0).is_some() && slots.iter().all(|&i| group[i].road == *first);
+        // Lanes of one plant read its parameters once for all (a parameter per lane costs more).
+        let shared_plant = slots
+            .iter()
+            .all(|&i| group[i].quarter_car == group[slots[0]].quarter_car);
         if lanes.len() <= 8 {
-            run_lanes::<8>(&mut lanes, shared_road);
+            run_lanes::<8>(&mut lanes, shared_road, shared_plant);
         } else {
-            run_lanes::<LANES>(&mut lanes, shared_road);
+            run_lanes::<LANES>(&mut lanes, shared_road, shared_plant);
         }
         for (lane, i) in lanes.into_iter().zip(slots) {
             results[i] = Some(match lane.failed {
@@ -155,42 +159,101 @@ fn run_group(group: &[Scenario], peaks: bool) -> Vec<Result<(Summary, Peaks)>> {
 
 /// [`Simulation::run`] for every lane at once (at most `N`), metrics only, with the loop
 /// compiled for the widest vectors the CPU has.
-fn run_lanes<const N: usize>(lanes: &mut [Lane], shared_road: bool) {
+fn run_lanes<const N: usize>(lanes: &mut [Lane], shared_road: bool, shared_plant: bool) {
     assert!(!lanes.is_empty() && lanes.len() <= N);
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU has AVX-512F, checked just above.
-            return unsafe { run_lanes_avx512::<N>(lanes, shared_road) };
+            return unsafe { run_lanes_avx512::<N>(lanes, shared_road, shared_plant) };
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
-            return unsafe { run_lanes_avx2::<N>(lanes, shared_road) };
+            return unsafe { run_lanes_avx2::<N>(lanes, shared_road, shared_plant) };
         }
     }
-    run_kernels::<N>(lanes, shared_road)
+    run_kernels::<N>(lanes, shared_road, shared_plant)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn run_lanes_avx512<const N: usize>(lanes: &mut [Lane], shared_road: bool) {
-    run_kernels::<N>(lanes, shared_road)
+unsafe fn run_lanes_avx512<const N: usize>(
+    lanes: &mut [Lane],
+    shared_road: bool,
+    shared_plant: bool,
+) {
+    run_kernels::<N>(lanes, shared_road, shared_plant)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn run_lanes_avx2<const N: usize>(lanes: &mut [Lane], shared_road: bool) {
-    run_kernels::<N>(lanes, shared_road)
+unsafe fn run_lanes_avx2<const N: usize>(
+    lanes: &mut [Lane],
+    shared_road: bool,
+    shared_plant: bool,
+) {
+    run_kernels::<N>(lanes, shared_road, shared_plant)
 }
 
-/// The kernel is matched once, so each arm's loops over the lanes hold straight-line code.
+/// The plant (one for every lane, or one per lane) and the kernel are matched once, so each
+/// arm's loops over the lanes hold straight-line code.
 #[inline(always)]
-fn run_kernels<const N: usize>(lanes: &mut [Lane], shared_road: bool) {
+fn run_kernels<const N: usize>(lanes: &mut [Lane], shared_road: bool, shared_plant: bool) {
+    if shared_plant {
+        let plant = lanes[0].sim.plant().clone();
+        by_kernel::<N, Plant>(&plant, lanes, shared_road)
+    } else {
+        let plants: Vec<&Plant> = lanes.iter().map(|l| l.sim.plant()).collect();
+        let plant = PlantLanes::<N>::new(&plants);
+        by_kernel::<N, PlantLanes<N>>(&plant, lanes, shared_road)
+    }
+}
+
+#[inline(always)]
+fn by_kernel<const N: usize, P: LanePlants<N>>(plant: &P, lanes: &mut [Lane], shared_road: bool) {
     match lanes[0].sim.plant().kernel() {
-        Kernel::Current => run_as::<N>(Kernel::Current, lanes, shared_road),
-        Kernel::CurrentLag => run_as::<N>(Kernel::CurrentLag, lanes, shared_road),
-        Kernel::Voltage => run_as::<N>(Kernel::Voltage, lanes, shared_road),
-        Kernel::Force => run_as::<N>(Kernel::Force, lanes, shared_road),
+        Kernel::Current => run_as::<N, P>(plant, Kernel::Current, lanes, shared_road),
+        Kernel::CurrentLag => run_as::<N, P>(plant, Kernel::CurrentLag, lanes, shared_road),
+        Kernel::Voltage => run_as::<N, P>(plant, Kernel::Voltage, lanes, shared_road),
+        Kernel::Force => run_as::<N, P>(plant, Kernel::Force, lanes, shared_road),
+    }
+}
+
+/// The plants of the lanes: one for all ([`Plant`]) or one each ([`PlantLanes`]).
+trait LanePlants<const N: usize> {
+    /// [`Plant::step_as`] with lane `l`'s plant.
+    fn step(&self, l: usize, kernel: Kernel, state: &mut State, input: &StepInput, h: f64);
+    /// [`Plant::evaluate_as`] with lane `l`'s plant.
+    fn evaluate(&self, l: usize, kernel: Kernel, s: &State, road: f64, command: f64) -> Evaluation;
+    /// Lane `l`'s plant.
+    fn plant_of(&self, l: usize) -> Plant;
+}
+
+impl<const N: usize> LanePlants<N> for Plant {
+    #[inline(always)]
+    fn step(&self, _: usize, kernel: Kernel, state: &mut State, input: &StepInput, h: f64) {
+        self.step_as(kernel, state, input, h)
+    }
+    #[inline(always)]
+    fn evaluate(&self, _: usize, kernel: Kernel, s: &State, road: f64, command: f64) -> Evaluation {
+        self.evaluate_as(kernel, s, road, command)
+    }
+    fn plant_of(&self, _: usize) -> Plant {
+        self.clone()
+    }
+}
+
+impl<const N: usize> LanePlants<N> for PlantLanes<N> {
+    #[inline(always)]
+    fn step(&self, l: usize, kernel: Kernel, state: &mut State, input: &StepInput, h: f64) {
+        self.lane(l).step_as(kernel, state, input, h)
+    }
+    #[inline(always)]
+    fn evaluate(&self, l: usize, kernel: Kernel, s: &State, road: f64, command: f64) -> Evaluation {
+        self.lane(l).evaluate_as(kernel, s, road, command)
+    }
+    fn plant_of(&self, l: usize) -> Plant {
+        self.lane(l)
     }
 }
 
@@ -246,9 +309,12 @@ fn set_lane<const N: usize>(y: &mut Soa<N>, l: usize, s: &State) {
 /// [`Simulation::run`] with `&mut ()` for every lane: the same events at the same steps (the
 /// lanes share the timing), the quiet steps between them in [`step_block`].
 #[inline(always)]
-fn run_as<const N: usize>(kernel: Kernel, lanes: &mut [Lane], shared_road: bool) {
-    let plants: Vec<&Plant> = lanes.iter().map(|l| l.sim.plant()).collect();
-    let plant = PlantLanes::<N>::new(&plants);
+fn run_as<const N: usize, P: LanePlants<N>>(
+    plant: &P,
+    kernel: Kernel,
+    lanes: &mut [Lane],
+    shared_road: bool,
+) {
     let timing = lanes[0].sim.timing();
     let h = lanes[0].sim.stepper().step_size();
     let steps = timing.steps;
@@ -292,7 +358,7 @@ fn run_as<const N: usize>(kernel: Kernel, lanes: &mut [Lane], shared_road: bool)
         }
         if to_output == 0 {
             to_output = timing.per_output;
-            let r = rows(&plant, kernel, &g);
+            let r = rows(plant, kernel, &g);
             metrics.add(&r);
             peaks.add(&r);
         }
@@ -307,7 +373,7 @@ fn run_as<const N: usize>(kernel: Kernel, lanes: &mut [Lane], shared_road: bool)
         while left > 0 {
             let n = left.min(BLOCK);
             step_block(
-                &plant,
+                plant,
                 kernel,
                 lanes,
                 &mut g,
@@ -336,7 +402,7 @@ fn run_as<const N: usize>(kernel: Kernel, lanes: &mut [Lane], shared_road: bool)
 
 /// The values the metrics read from the row now, every lane: [`crate::Stepper::add_metrics`].
 #[inline(always)]
-fn rows<const N: usize>(plant: &PlantLanes<N>, kernel: Kernel, g: &Group<N>) -> RowLanes<N> {
+fn rows<const N: usize, P: LanePlants<N>>(plant: &P, kernel: Kernel, g: &Group<N>) -> RowLanes<N> {
     let mut r = RowLanes {
         body_disp: [0.0; N],
         body_acc: [0.0; N],
@@ -347,9 +413,7 @@ fn rows<const N: usize>(plant: &PlantLanes<N>, kernel: Kernel, g: &Group<N>) -> 
     };
     for l in 0..N {
         let s = g.state(l);
-        let e = plant
-            .lane(l)
-            .evaluate_as(kernel, &s, g.road[l], g.command[l]);
+        let e = plant.evaluate(l, kernel, &s, g.road[l], g.command[l]);
         r.body_disp[l] = s.body_disp;
         r.body_acc[l] = e.body_acc;
         r.deflection[l] = s.body_disp - s.wheel_disp;
@@ -369,8 +433,8 @@ fn rows<const N: usize>(plant: &PlantLanes<N>, kernel: Kernel, g: &Group<N>) -> 
 /// to find the step and the variable of its error, as the scalar loop reports them.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn step_block<const N: usize>(
-    plant: &PlantLanes<N>,
+fn step_block<const N: usize, P: LanePlants<N>>(
+    plant: &P,
     kernel: Kernel,
     lanes: &mut [Lane],
     g: &mut Group<N>,
@@ -424,7 +488,7 @@ fn step_block<const N: usize>(
         }
         let column: Vec<f64> = buffer[..=n].iter().map(|b| b[l]).collect();
         lane.failed = Some(replay(
-            &plant.lane(l),
+            &plant.plant_of(l),
             kernel,
             lane_state(&start, l),
             &column,
@@ -438,8 +502,8 @@ fn step_block<const N: usize>(
 
 /// One RK4 step of every lane.
 #[inline(always)]
-fn step_lanes<const N: usize>(
-    plant: &PlantLanes<N>,
+fn step_lanes<const N: usize, P: LanePlants<N>>(
+    plant: &P,
     kernel: Kernel,
     y: &mut Soa<N>,
     start: &[f64; N],
@@ -454,7 +518,7 @@ fn step_lanes<const N: usize>(
             road_end: end[l],
             command: command[l],
         };
-        plant.lane(l).step_as(kernel, &mut state, &input, h);
+        plant.step(l, kernel, &mut state, &input, h);
         set_lane(y, l, &state);
     }
 }
