@@ -347,20 +347,5 @@ fn bad_geometry_variables_exit_2_naming_the_key() {
             "coil.winding.length",
         ),
     ];
-    let dir = TempDir::new().unwrap();
-    for (from, to, needle) in cases {
-        assert!(GEOMETRY.contains(from), "{from}");
-        let spec = study(dir.path(), &GEOMETRY.replacen(from, to, 1));
-        let out = dir.path().join("out");
-        let a = magdamp()
-            .arg("design")
-            .arg(&spec)
-            .arg("--out")
-            .arg(&out)
-            .assert()
-            .code(2);
-        let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
-        assert!(err.contains(needle), "{to}: {err}");
-        assert!(!out.exists(), "{to}: something was written");
-    }
+    common::refused_edits(GEOMETRY, &cases);
 }
