@@ -262,9 +262,18 @@ pub fn execute(
     // once: one counter update and one channel message per chunk rather than per run. A chunk
     // is at most a quarter of a worker's share, so the last chunks balance the workers.
     // A chunk of fewer runs than the lanes would leave lanes idle: chunks are whole groups of
-    // the narrower lanes (8) where the share allows.
-    let share = ((end - start) / (workers as u64 * 4)).clamp(1, CHUNK);
-    let chunk = if share >= 8 { share - share % 8 } else { share };
+    // the narrower lanes (8) where the share allows, and one full group of the wider lanes (16)
+    // where a quarter share is less but every worker still gets at least that many runs (100
+    // runs on 2 workers: 7 chunks of 16 and 4, not 13 of 8, which step slower per run).
+    let runs = end - start;
+    let share = (runs / (workers as u64 * 4)).clamp(1, CHUNK);
+    let chunk = if share < 16 && runs.div_ceil(workers as u64) >= 16 {
+        16
+    } else if share >= 8 {
+        share - share % 8
+    } else {
+        share
+    };
     let (tx, rx) = mpsc::sync_channel::<(u64, Vec<RunResult>)>(256);
     pool.in_place_scope(|scope| {
         for _ in 0..workers {
