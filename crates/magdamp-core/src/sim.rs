@@ -317,8 +317,7 @@ impl Law {
     fn new(spec: &ControllerSpec, period: f64, qc: &QuarterCar) -> Result<Law> {
         match spec {
             ControllerSpec::Pid(p) => {
-                positive("controller.period", period)?;
-                spec.validate()?;
+                spec.check_for(period)?;
                 let range = qc.driver.command_range(&qc.coil);
                 Ok(Law::Pid(PidController::new(p.clone(), period, range)?))
             }

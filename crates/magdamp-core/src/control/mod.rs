@@ -242,11 +242,17 @@ impl ControllerSpec {
         )
     }
 
+    /// The checks every build makes before it builds: a positive control period, then the
+    /// spec's own values.
+    pub(crate) fn check_for(&self, period: f64) -> Result<()> {
+        positive("controller.period", period)?;
+        self.validate()
+    }
+
     /// The controller for a run on plant `qc` with control period `period` (s). Force laws map
     /// their force through `qc`'s magnet and driver; LQR is designed on `qc`'s linear model.
     pub fn build_for(&self, period: f64, qc: &QuarterCar) -> Result<Box<dyn Controller + Send>> {
-        positive("controller.period", period)?;
-        self.validate()?;
+        self.check_for(period)?;
         Ok(match self {
             ControllerSpec::Skyhook(c)
             | ControllerSpec::Groundhook(c)
@@ -263,8 +269,7 @@ impl ControllerSpec {
     /// `range`, which is the PID's default output range. Force laws need the plant: use
     /// [`ControllerSpec::build_for`].
     pub fn build(&self, period: f64, range: (f64, f64)) -> Result<Box<dyn Controller + Send>> {
-        positive("controller.period", period)?;
-        self.validate()?;
+        self.check_for(period)?;
         Ok(match self {
             ControllerSpec::Passive => Box::new(Passive),
             ControllerSpec::Constant { value } => Box::new(Constant { value: *value }),

@@ -169,16 +169,19 @@ pub(crate) fn design_targets(ctx: &Context) -> Result<Study, ReportError> {
                     })?
                     .reduction_stats;
                 reached &= s.ci95_low >= *target;
-                rows.push(vec![
-                    Cell::Text(stored.what.into()),
-                    Cell::Text((*road).into()),
-                    Cell::Text(m.describe().into()),
-                    Cell::Num(s.mean, 2),
-                    Cell::Num(s.ci95_low, 2),
-                    Cell::Num(s.ci95_high, 2),
-                    Cell::Num(*target, 0),
-                    Cell::Num(power, 3),
-                ]);
+                let row = |against: String, r: &magdamp_core::analysis::MeanCi| {
+                    vec![
+                        Cell::Text(stored.what.into()),
+                        Cell::Text(against),
+                        Cell::Text(m.describe().into()),
+                        Cell::Num(r.mean, 2),
+                        Cell::Num(r.ci95_low, 2),
+                        Cell::Num(r.ci95_high, 2),
+                        Cell::Num(*target, 0),
+                        Cell::Num(power, 3),
+                    ]
+                };
+                rows.push(row((*road).into(), &s));
                 let vs_paper: Vec<f64> = reference
                     .iter()
                     .zip(&c.comparisons)
@@ -191,16 +194,7 @@ pub(crate) fn design_targets(ctx: &Context) -> Result<Study, ReportError> {
                         "design targets: reduction against the paper's car undefined".into(),
                     )
                 })?;
-                rows.push(vec![
-                    Cell::Text(stored.what.into()),
-                    Cell::Text(format!("{road}, against the paper's passive car")),
-                    Cell::Text(m.describe().into()),
-                    Cell::Num(vp.mean, 2),
-                    Cell::Num(vp.ci95_low, 2),
-                    Cell::Num(vp.ci95_high, 2),
-                    Cell::Num(*target, 0),
-                    Cell::Num(power, 3),
-                ]);
+                rows.push(row(format!("{road}, against the paper's passive car"), &vp));
                 vs_paper_lines.push(format!(
                     "{road}: {} {:.2} % ({:.2} … {:.2} %)",
                     m.describe(),
