@@ -92,7 +92,10 @@ pub struct Measurement {
 #[derive(Clone, Debug)]
 pub struct Sensors {
     config: SensorConfig,
-    rng: ChaCha8Rng,
+    /// The noise generator, made at the first draw: seeding a ChaCha generator detects the CPU's
+    /// features (a trapped `cpuid` in a virtual machine), a cost a run without noise need not pay.
+    rng: Option<ChaCha8Rng>,
+    seed: u64,
     delay: VecDeque<[f64; 4]>,
     previous: Option<Measurement>,
     /// `T_f + T_c` and `T_f / (T_f + T_c)` of the velocity filter.
@@ -107,8 +110,6 @@ impl Sensors {
     /// Sensors sampled every `period` seconds, noise drawn from `seed` (its own stream, so noise
     /// does not change the road).
     pub fn new(config: SensorConfig, period: f64, seed: u64) -> Self {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        rng.set_stream(1);
         let delay = VecDeque::with_capacity(config.latency_ticks + 1);
         let denom = config.velocity_filter + period;
         let keep = config.velocity_filter / denom;
@@ -120,7 +121,8 @@ impl Sensors {
             && config.latency_ticks == 0;
         Sensors {
             config,
-            rng,
+            rng: None,
+            seed,
             delay,
             previous: None,
             denom,
@@ -138,7 +140,13 @@ impl Sensors {
 
     fn read(&mut self, value: f64, noise: f64, quantum: f64) -> f64 {
         let noisy = if noise > 0.0 {
-            value + noise * self.rng.sample::<f64, _>(StandardNormal)
+            let seed = self.seed;
+            let rng = self.rng.get_or_insert_with(|| {
+                let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                rng.set_stream(1);
+                rng
+            });
+            value + noise * rng.sample::<f64, _>(StandardNormal)
         } else {
             value
         };
