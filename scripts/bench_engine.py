@@ -20,7 +20,11 @@ are printed:
 3. ``magdamp run --no-figure`` of the case with rows every 10 ms and every 1 ms: CPU time (user +
    system) of the whole process per step (reading the scenario, simulating, writing
    ``timeseries.csv`` and ``summary.json``); and, for what the figure costs, ``magdamp run`` with its
-   figure (``timeseries.svg`` and ``.png``) at 10 ms rows;
+   figure (``timeseries.svg`` and ``.png``) at 10 ms rows; and the floor of each of those two runs: the C loop's time, plus the CPU time of a C program
+   that starts, writes files of the same sizes the same way (64 KiB writes, fsync, rename:
+   ``scripts/bench_write_floor.c``) and exits, plus the time zmij alone takes to format the
+   run's numbers (``engine format``: the text not even copied). No program that steps like the
+   C loop and writes that CSV durably can spend less, so a target below its floor cannot be met;
 4. ``magdamp sweep`` of ``--runs`` 10-s variants of the case (``controller.kp`` axis) on one thread:
    CPU time of the whole process per run-step, against the C loop's; the run-phase throughput
    (runs per second of wall time, as the command reports it) on two threads over one; and the
@@ -60,6 +64,7 @@ REPO = Path(__file__).resolve().parent.parent
 SCRIPTS = REPO / "scripts"
 CASE = SCRIPTS / "bench_engine_case.toml"
 LIMIT_C = SCRIPTS / "bench_engine_limit.c"
+WRITE_FLOOR_C = SCRIPTS / "bench_write_floor.c"
 CFLAGS = ["-O2", "-ffp-contract=off", "-fno-fast-math"]
 TOLERANCE = 1e-12
 
@@ -245,6 +250,12 @@ def main(argv: list[str] | None = None) -> int:
         work = Path(tmp)
         limit_bin = work / "limit"
         check_output(["gcc", *CFLAGS, "-o", str(limit_bin), str(LIMIT_C), "-lm"])
+        write_floor_bin = work / "write_floor"
+        check_output(["gcc", *CFLAGS, "-o", str(write_floor_bin), str(WRITE_FLOOR_C)])
+        empty_c = work / "empty.c"
+        empty_c.write_text("int main(void) { return 0; }\n")
+        empty_bin = work / "empty"
+        check_output(["gcc", *CFLAGS, "-o", str(empty_bin), str(empty_c)])
         gcc_version = check_output(["gcc", "-dumpfullversion"]).strip()
         params = check_output([str(engine_bin), "params", str(CASE)])
         step = float(re.search(r"^step (\S+)$", params, re.M).group(1))
@@ -282,15 +293,48 @@ def main(argv: list[str] | None = None) -> int:
         spec_100k = work / "hundred_k.toml"
         spec_100k.write_text(sweep_spec(case_1ms.name, "10 ms", 1000, seeds=100))
 
+        # The floor of each process measure: what a program that steps like the C loop and writes
+        # the same files must spend besides. One run of each row grid gives the files: their
+        # sizes for the durable write, their numbers for the formatting.
+        outputs = {}
+        for grid, case in (("10", case_10ms), ("1", case_1ms)):
+            run_process(magdamp, case, work / f"run{grid}")
+            rows_csv = work / f"rows{grid}.csv"
+            shutil.copy(work / f"run{grid}" / "timeseries.csv", rows_csv)
+            sizes = [str(n) for f in ("timeseries.csv", "summary.json")
+                     for n in (f, (work / f"run{grid}" / f).stat().st_size)]
+            outputs[grid] = (rows_csv, sizes)
+
+        def process_cpu(cmd: list[str]) -> float:
+            before = child_cpu()
+            timed_process(cmd)
+            return child_cpu() - before
+
+        def floor_parts(grid: str) -> tuple[float, float]:
+            """(start-up and durable write of the grid's files, formatting its numbers), ns/step."""
+            rows_csv, sizes = outputs[grid]
+            out = work / f"floor{grid}"
+            if out.exists():
+                shutil.rmtree(out)
+            write = process_cpu([str(write_floor_bin), str(out), *sizes]) * 1e9 / steps
+            fmt = cpu_per_step(lambda r: check_output([str(engine_bin), "format", str(rows_csv), str(r)]))
+            return write, fmt
+
         m: dict[str, list[float]] = {k: [] for k in (
             "c", "engine", "run10", "run1", "run10fig", "one", "one_rate", "two_rate", "two_cpu", "thousand", "big_wall",
-            "big_rss")}
+            "big_rss", "empty", "write10", "fmt10", "floor10", "write1", "fmt1", "floor1")}
         for rep in range(args.repeats):
             print(f"round {rep + 1}/{args.repeats} ...", flush=True)
             m["c"].append(cpu_per_step(c_loop))
             m["engine"].append(cpu_per_step(engine))
             m["run10"].append(run_process(magdamp, case_10ms, work / "run10") * 1e9 / steps)
             m["run1"].append(run_process(magdamp, case_1ms, work / "run1") * 1e9 / steps)
+            m["empty"].append(process_cpu([str(empty_bin)]) * 1e9 / steps)
+            for grid in ("10", "1"):
+                write, fmt = floor_parts(grid)
+                m[f"write{grid}"].append(write)
+                m[f"fmt{grid}"].append(fmt)
+                m[f"floor{grid}"].append(m["c"][-1] + write + fmt)
             m["run10fig"].append(run_process(magdamp, case_10ms, work / "run10fig", figure=True) * 1e9 / steps)
             one = sweep(magdamp, spec_runs, work / "one", 1)
             m["one"].append(one["cpu"] * 1e9 / (one["runs"] * steps))
@@ -322,7 +366,9 @@ def main(argv: list[str] | None = None) -> int:
 
     ratio_row("engine metrics-only / C loop", "engine", 1.1)
     ratio_row("magdamp run, 10 ms rows (CPU) / C loop", "run10", 1.3)
+    ratio_row("  its floor / C loop", "floor10", None)
     ratio_row("magdamp run, 1 ms rows (CPU) / C loop", "run1", 1.6)
+    ratio_row("  its floor / C loop", "floor1", None)
     ratio_row("  the same, 10 ms rows, with its figure", "run10fig", None)
     # Throughput per core: C run-steps per second over the sweep's, inverted so that higher is better.
     one_min, one_med = stats(m["one"])
@@ -354,6 +400,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"SIMD lanes: {check_output([str(engine_bin), 'isa']).strip()}")
     print(f"C loop: gcc {gcc_version} {' '.join(CFLAGS)}: {c_min:.1f} ns/step (min), "
           f"{c_med:.1f} (median) over {args.repeats} rounds; {steps} steps a run")
+    print("floor of a run: the C loop, plus an empty C program's start-up and the same files written "
+          "as durably (bench_write_floor.c), plus their numbers formatted by zmij alone (engine format); "
+          "min ns/step:")
+    for grid in ("10", "1"):
+        print(f"  {grid:>2} ms rows: C loop {c_min:.1f} + start-up and write {min(m['write' + grid]):.1f} "
+              f"(of which start-up {min(m['empty']):.1f}) + numbers {min(m['fmt' + grid]):.1f}")
     print(f"machine: {os.cpu_count()} cores; load average {os.getloadavg()[0]:.2f} at the end "
           "(other work on the machine disturbs the timings; the minimum is the least disturbed)")
     print(f"{'measure':<48} {'min':>8} {'median':>8}  {'detail':<30} {'target':<9} met")

@@ -7,7 +7,13 @@
 //! engine lanes SCENARIO RUNS REPEATS  # RUNS variants through the SIMD lanes: ns per run-step
 //! engine plants SCENARIO RUNS REPEATS # the same with every run's plant different
 //! engine isa                    # the SIMD lanes and the instruction set they use here
+//! engine format CSV REPEATS     # the numbers of CSV (a `timeseries.csv`) formatted REPEATS times
+//!                               # by zmij alone (the text not copied anywhere)
 //! ```
+//!
+//! `format` is the formatting floor of a run's CSV: the same values, each written by zmij (the
+//! shortest round-trip formatter the recorder uses) with nothing else of the recorder around it,
+//! so the script can put what any program writing that CSV must spend beside the C loop's time.
 //!
 //! `params` feeds the hand-written C loop (`scripts/bench_engine_limit.c`) the very values the
 //! engine runs, printed as shortest round-trip decimals, so both read bit-identical inputs.
@@ -157,6 +163,37 @@ fn run() -> Result<(), String> {
             println!("{:.2} ns per run-step", best * 1e9 / (runs as f64 * steps));
             Ok(())
         }
+        ["format", path, repeats] => {
+            let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+            let repeats: usize = repeats.parse().map_err(|_| "REPEATS: a whole number")?;
+            let rows: Vec<Vec<f64>> = text
+                .lines()
+                .skip(1)
+                .enumerate()
+                .map(|(i, line)| {
+                    line.split(',')
+                        .map(|v| v.parse::<f64>())
+                        .collect::<Result<Vec<f64>, _>>()
+                        .map_err(|e| format!("{path}: line {}: {e}", i + 2))
+                })
+                .collect::<Result<_, _>>()?;
+            // Each value formatted and its length summed: the text is not even copied out, so
+            // this is below what writing it costs.
+            let mut zmij = zmij::Buffer::new();
+            let mut bytes = 0;
+            for _ in 0..repeats.max(1) {
+                bytes = 0;
+                for row in black_box(&rows) {
+                    for v in row {
+                        bytes += zmij.format(black_box(*v)).len() + 1;
+                    }
+                }
+                black_box(bytes);
+            }
+            let values: usize = rows.iter().map(Vec::len).sum();
+            println!("{values} values, {bytes} bytes");
+            Ok(())
+        }
         ["isa"] => {
             println!(
                 "{} lanes, {}",
@@ -166,7 +203,7 @@ fn run() -> Result<(), String> {
             Ok(())
         }
         _ => {
-            Err("usage: engine params SCENARIO | engine time SCENARIO REPEATS | engine lanes|plants SCENARIO RUNS REPEATS | engine isa".into())
+            Err("usage: engine params SCENARIO | engine time SCENARIO REPEATS | engine lanes|plants SCENARIO RUNS REPEATS | engine format CSV REPEATS | engine isa".into())
         }
     }
 }
