@@ -3,7 +3,9 @@
 the files, the rows.
 
 Times, interleaved round by round, the CPU time (user + system, from the children's rusage) of
-whole processes: an empty C program (what any process costs here), `magdamp --version` (the
+whole processes: an empty C program (what any process costs here), a C program that writes files
+of the sizes each run below writes, the way it writes them (``scripts/bench_write_floor.c``: 64 KiB
+writes, fsync, rename; what writing them durably costs any program), `magdamp --version` (the
 program's own start-up), and `magdamp run --no-figure` of the engine benchmark's case
 (``scripts/bench_engine_case.toml``) cut to 10 ms (start-up, reading and checking the scenario,
 100 steps, writing and syncing `timeseries.csv` and `summary.json`), and at its full 10 s with
@@ -65,24 +67,36 @@ def main(argv: list[str] | None = None) -> int:
         subprocess.run(["gcc", "-O2", "-o", str(empty), str(work / "empty.c")], check=True)
         text = CASE.read_text()
         cases = {}
-        for name, extra in (("10 ms", 'duration = "10 ms"'), ("10 ms rows", 'output_step = "10 ms"'),
-                            ("1 ms rows", None)):
+        for name, extra in (("10-ms", 'duration = "10 ms"'), ("10-ms-row", 'output_step = "10 ms"'),
+                            ("1-ms-row", None)):
             path = work / f"case_{len(cases)}.toml"
             path.write_text(text + (f"\n[simulation]\n{extra}\n" if extra else ""))
             cases[name] = path
         out = work / "out"
+        write_floor = work / "write_floor"
+        subprocess.run(["gcc", "-O2", "-o", str(write_floor), str(REPO / "scripts" / "bench_write_floor.c")],
+                       check=True)
         commands = [("empty C program", [str(empty)])]
+        # One run of each case gives the sizes of its files, for the C program that writes as much.
+        for name, case in cases.items():
+            shutil.rmtree(out, ignore_errors=True)
+            subprocess.run([str(binaries[0]), "run", str(case), "--out", str(out), "--no-figure"],
+                           stdout=subprocess.DEVNULL, check=True)
+            sizes = [str(x) for f in ("timeseries.csv", "summary.json")
+                     for x in (f, (out / f).stat().st_size)]
+            commands.append((f"C program writing the files of the {name} run",
+                             [str(write_floor), str(out), *sizes]))
         for binary in binaries:
             m = str(binary)
             label = "magdamp" if len(binaries) == 1 else str(binary)
             commands += [
                 (f"{label} --version", [m, "--version"]),
                 (f"{label} run, 10 ms of the case (100 steps, 11 rows)",
-                 [m, "run", str(cases["10 ms"]), "--out", str(out), "--no-figure"]),
+                 [m, "run", str(cases["10-ms"]), "--out", str(out), "--no-figure"]),
                 (f"{label} run, 10 s, rows every 10 ms (1001 rows)",
-                 [m, "run", str(cases["10 ms rows"]), "--out", str(out), "--no-figure"]),
+                 [m, "run", str(cases["10-ms-row"]), "--out", str(out), "--no-figure"]),
                 (f"{label} run, 10 s, rows every 1 ms (10 001 rows)",
-                 [m, "run", str(cases["1 ms rows"]), "--out", str(out), "--no-figure"]),
+                 [m, "run", str(cases["1-ms-row"]), "--out", str(out), "--no-figure"]),
             ]
         times: list[list[float]] = [[] for _ in commands]
         for _ in range(args.repeats):
