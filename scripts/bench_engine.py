@@ -20,11 +20,12 @@ are printed:
 3. ``magdamp run --no-figure`` of the case with rows every 10 ms and every 1 ms: CPU time (user +
    system) of the whole process per step (reading the scenario, simulating, writing
    ``timeseries.csv`` and ``summary.json``); and, for what the figure costs, ``magdamp run`` with its
-   figure (``timeseries.svg`` and ``.png``) at 10 ms rows; and the floor of each of those two runs: the C loop's time, plus the CPU time of a C program
-   that starts, writes files of the same sizes the same way (64 KiB writes, fsync, rename:
-   ``scripts/bench_write_floor.c``) and exits, plus the time zmij alone takes to format the
-   run's numbers (``engine format``: the text not even copied). No program that steps like the
-   C loop and writes that CSV durably can spend less, so a target below its floor cannot be met;
+   figure (``timeseries.svg`` and ``.png``) at 10 ms rows. Under each of the two runs, its floor:
+   the C loop's time, plus the CPU time of a C program that starts, writes files of the same
+   sizes the same way (64 KiB writes, fsync, rename: ``scripts/bench_write_floor.c``) and exits,
+   plus the time zmij alone takes to format the run's numbers (``engine format``: the text not
+   even copied). No program that steps like the C loop, formats as fast as zmij and writes that
+   CSV as durably can spend less, so a target below its floor cannot be met;
 4. ``magdamp sweep`` of ``--runs`` 10-s variants of the case (``controller.kp`` axis) on one thread:
    CPU time of the whole process per run-step, against the C loop's; the run-phase throughput
    (runs per second of wall time, as the command reports it) on two threads over one; and the
