@@ -184,17 +184,22 @@ def child_cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
+def process_cpu(cmd: list[str]) -> float:
+    """CPU seconds (user + system) of one process; one child runs at a time, so the growth of the
+    children's times is this one's."""
+    before = child_cpu()
+    timed_process(cmd)
+    return child_cpu() - before
+
+
 def run_process(binary: Path, scenario: Path, out: Path, figure: bool = False) -> float:
-    """CPU seconds (user + system) of one `magdamp run` (`--no-figure` unless `figure`); one child
-    runs at a time, so the growth of the children's times is this one's."""
+    """CPU seconds of one `magdamp run` (`--no-figure` unless `figure`) into a new `out`."""
     if out.exists():
         shutil.rmtree(out)
-    before = child_cpu()
     cmd = [str(binary), "run", str(scenario), "--out", str(out)]
     if not figure:
         cmd.append("--no-figure")
-    timed_process(cmd)
-    return child_cpu() - before
+    return process_cpu(cmd)
 
 
 SWEEP_LINE = re.compile(r"(\d+) runs, .* in ([0-9.]+) s on (\d+) threads")
@@ -305,11 +310,6 @@ def main(argv: list[str] | None = None) -> int:
             sizes = [str(n) for f in ("timeseries.csv", "summary.json")
                      for n in (f, (work / f"run{grid}" / f).stat().st_size)]
             outputs[grid] = (rows_csv, sizes)
-
-        def process_cpu(cmd: list[str]) -> float:
-            before = child_cpu()
-            timed_process(cmd)
-            return child_cpu() - before
 
         def floor_parts(grid: str) -> tuple[float, float]:
             """(start-up and durable write of the grid's files, formatting its numbers), ns/step."""
